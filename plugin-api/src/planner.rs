@@ -1,0 +1,223 @@
+//! The planner contract: each round the host sends a [`PlanRequest`] and the planner answers with
+//! text in EMMOE's format (`Analysis: … / Subtask: [Action, target] / Model: …`).
+//!
+//! The host renders the full EMMOE prompt into [`PlanRequest::prompt`] (for language models) and
+//! passes the same facts as structured data (for symbolic planners). The host parses the answer
+//! itself, so format errors are measured the same way for every planner.
+
+use crate::{ApiVersion, PluginError, Subtask};
+use serde::{Deserialize, Serialize};
+
+/// What a planner says about itself.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlannerInfo {
+    /// Name shown in reports.
+    pub name: String,
+    /// The planner's own version.
+    pub version: String,
+    /// The plugin API version it was built against.
+    pub api_version: ApiVersion,
+    /// A privileged planner (an oracle) receives the task's annotated keypaths in
+    /// [`TrialStart::keypaths`]; others receive none.
+    pub privileged: bool,
+}
+
+/// Sent once at the start of every trial, before the first [`PlanRequest`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrialStart {
+    /// Task identifier.
+    pub task_id: String,
+    /// The instruction given to the robot.
+    pub instruction: String,
+    /// Trial index within the task (0-based).
+    pub trial: u32,
+    /// Seed for any randomness the planner uses.
+    pub seed: u64,
+    /// The models (skill names) the planner may name on its `Model:` line.
+    pub models: Vec<String>,
+    /// The task's keypaths; only filled for privileged planners.
+    pub keypaths: Vec<Vec<Subtask>>,
+}
+
+/// One line of the execution history.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HistoryEntry {
+    /// Round number, from 1.
+    pub round: u32,
+    /// The subtask as the planner wrote it, without brackets (`Go to, fridge`).
+    pub text: String,
+    /// The parsed subtask, when the action was valid.
+    pub subtask: Option<Subtask>,
+    /// Whether the round succeeded.
+    pub success: bool,
+}
+
+/// Whether an openable object is open.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OpenState {
+    /// Open past its open threshold.
+    Open,
+    /// Not open.
+    Closed,
+}
+
+/// How an object rests on another.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Relation {
+    /// On top of a receptacle surface.
+    On,
+    /// Inside a container.
+    In,
+}
+
+/// What an object rests on or in.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Support {
+    /// On or in.
+    pub relation: Relation,
+    /// Name of the supporting object.
+    pub place: String,
+}
+
+/// An object the head camera can see.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeenObject {
+    /// Scene name of the object.
+    pub name: String,
+    /// Its category (`apple`, `fridge`, …).
+    pub category: String,
+    /// Open or closed, for openable objects.
+    pub state: Option<OpenState>,
+    /// What it rests on or in, when known.
+    pub support: Option<Support>,
+    /// Horizontal distance from the robot's base, m.
+    pub distance: f64,
+}
+
+/// The four view directions, 90° apart, the robot turning in place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViewDirection {
+    /// Straight ahead.
+    Front,
+    /// Turned 90° to the left.
+    Left,
+    /// Turned 180°.
+    Back,
+    /// Turned 90° to the right.
+    Right,
+}
+
+impl ViewDirection {
+    /// The four directions in EMMOE's order.
+    pub const ALL: [ViewDirection; 4] = [
+        ViewDirection::Front,
+        ViewDirection::Left,
+        ViewDirection::Back,
+        ViewDirection::Right,
+    ];
+
+    /// Yaw offset from the robot's heading, rad.
+    pub fn yaw_offset(self) -> f64 {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        match self {
+            ViewDirection::Front => 0.0,
+            ViewDirection::Left => FRAC_PI_2,
+            ViewDirection::Back => PI,
+            ViewDirection::Right => -FRAC_PI_2,
+        }
+    }
+
+    /// Lower-case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ViewDirection::Front => "front",
+            ViewDirection::Left => "left",
+            ViewDirection::Back => "back",
+            ViewDirection::Right => "right",
+        }
+    }
+}
+
+/// What the head camera sees in one direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct View {
+    /// Direction of this view.
+    pub direction: ViewDirection,
+    /// Visible objects, nearest first.
+    pub objects: Vec<SeenObject>,
+}
+
+/// What the robot observes at the start of a round.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Observation {
+    /// The room the base stands in, if any.
+    pub room: Option<String>,
+    /// The four views, in [`ViewDirection::ALL`] order.
+    pub views: Vec<View>,
+    /// Names of the held objects.
+    pub inventory: Vec<String>,
+}
+
+/// The rendered prompt, ready to send to a language model.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Prompt {
+    /// The system prompt.
+    pub system: String,
+    /// This round's instruction (`Task: …` / `Inventory: …` / … / `Now based on …`).
+    pub user: String,
+}
+
+/// One round's question to the planner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRequest {
+    /// Round number, from 1.
+    pub round: u32,
+    /// How many answers of this round were already rejected as unparseable (0 on the first ask).
+    pub reask: u32,
+    /// The task instruction.
+    pub task: String,
+    /// Names of the held objects.
+    pub inventory: Vec<String>,
+    /// Execution history so far.
+    pub history: Vec<HistoryEntry>,
+    /// Feedback on the last round; `None` after a success.
+    pub feedback: Option<String>,
+    /// What the robot observes now.
+    pub observation: Observation,
+    /// The same facts rendered as EMMOE prompt text.
+    pub prompt: Prompt,
+}
+
+/// The planner's answer: free text, parsed by the host.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlanResponse {
+    /// The answer text.
+    pub text: String,
+}
+
+impl PlanResponse {
+    /// A well-formed answer for `subtask` with the given analysis and model.
+    pub fn format(analysis: &str, subtask: &Subtask, model: &str) -> Self {
+        PlanResponse {
+            text: format!("Analysis: {analysis}\nSubtask: {subtask}\nModel: {model}"),
+        }
+    }
+}
+
+/// A high-level planner.
+///
+/// The host calls [`Planner::begin_trial`] once per trial and then [`Planner::plan`] once per
+/// ask (several times in one round when an answer could not be parsed).
+pub trait Planner: Send {
+    /// Name, version and API version.
+    fn info(&self) -> PlannerInfo;
+
+    /// Resets per-trial state.
+    fn begin_trial(&mut self, start: &TrialStart) -> Result<(), PluginError>;
+
+    /// Answers one round.
+    fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError>;
+}

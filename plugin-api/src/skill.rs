@@ -1,0 +1,354 @@
+//! The skill contract: a closed-loop policy stepped at the control rate.
+//!
+//! Life cycle of one execution attempt: [`Skill::begin`] with a [`SkillRequest`], then
+//! [`Skill::step`] once per control tick with a fresh [`SkillObservation`] until the skill reports
+//! [`SkillStatus::Done`] or [`SkillStatus::Failed`] (or the host's time budget runs out), then
+//! [`Skill::end`]. The host clamps every command to the robot's limits and judges success itself
+//! from the physical world, never from the skill's word.
+
+use crate::kinematics::{ARM_DOF, RobotSpec};
+use crate::{Action, ApiVersion, PluginError};
+use serde::{Deserialize, Serialize};
+
+/// What a skill says about itself.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SkillInfo {
+    /// Name offered to planners on the `Model:` line and shown in reports.
+    pub name: String,
+    /// The skill's own version.
+    pub version: String,
+    /// The plugin API version it was built against.
+    pub api_version: ApiVersion,
+    /// The actions it implements.
+    pub actions: Vec<Action>,
+}
+
+/// What kind of thing a target is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TargetKind {
+    /// A small dynamic object (can be graspable).
+    Object,
+    /// Furniture, possibly articulated.
+    Furniture,
+    /// A room (only as a navigation target).
+    Room,
+}
+
+/// The kind of an articulation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum JointKind {
+    /// A door on a hinge; position in rad.
+    Revolute,
+    /// A drawer on a slide; position in m.
+    Prismatic,
+}
+
+/// An articulation (door hinge or drawer slide). Its position grows as it opens.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JointInfo {
+    /// Hinge or slide.
+    pub kind: JointKind,
+    /// A point on the hinge axis (revolute) or the slide's origin (prismatic), world frame.
+    pub anchor: [f64; 3],
+    /// Unit axis in the world frame: the hinge axis (opening is a right-handed rotation about
+    /// it) or the direction a drawer slides out when it opens.
+    pub axis: [f64; 3],
+    /// Current position.
+    pub position: f64,
+    /// Lower limit (closed).
+    pub lower: f64,
+    /// Upper limit (fully open).
+    pub upper: f64,
+    /// The host counts the joint as open at or above this position.
+    pub open_threshold: f64,
+    /// The host counts the joint as closed at or below this position.
+    pub closed_threshold: f64,
+    /// Current handle position, world frame.
+    pub handle: [f64; 3],
+}
+
+/// A horizontal surface something can be put on: a receptacle top or a container's floor/shelf.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Surface {
+    /// Centre of the surface plane, world frame (`z` is the plane's height).
+    pub center: [f64; 3],
+    /// Orientation of the surface rectangle about z.
+    pub yaw: f64,
+    /// Half sizes of the rectangle along its own x and y.
+    pub half_size: [f64; 2],
+    /// Whether the surface is inside a container (the robot must reach in).
+    pub inside: bool,
+    /// Free height above the plane, m.
+    pub clearance: f64,
+    /// Footprints of objects already on it: `[x, y, radius]` in the world frame.
+    pub occupied: Vec<[f64; 3]>,
+}
+
+/// Everything a skill is told about its target at the start of an attempt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TargetInfo {
+    /// Numeric id used on the per-tick path ([`GripperState::holding`]).
+    pub id: u32,
+    /// Scene name.
+    pub name: String,
+    /// Object, furniture or room.
+    pub kind: TargetKind,
+    /// Centre of the target's bounding box, world frame.
+    pub position: [f64; 3],
+    /// Orientation of the bounding box about z.
+    pub yaw: f64,
+    /// Half extents of the bounding box in its own frame.
+    pub half_extents: [f64; 3],
+    /// The articulation that opens it, if openable.
+    pub joint: Option<JointInfo>,
+    /// Surfaces objects can be put on or in.
+    pub surfaces: Vec<Surface>,
+}
+
+/// A 2-D occupancy grid of the static scene at the base's height (articulated parts in their
+/// current state included, small objects excluded), not inflated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OccupancyGrid {
+    /// World `[x, y]` of the outer corner of cell (0, 0).
+    pub origin: [f64; 2],
+    /// Cell size, m.
+    pub resolution: f64,
+    /// Cells along x.
+    pub width: usize,
+    /// Cells along y.
+    pub height: usize,
+    /// Row-major cells (`index = y * width + x`): 0 free, 1 occupied.
+    pub cells: Vec<u8>,
+}
+
+impl OccupancyGrid {
+    /// Whether cell `(x, y)` is inside the grid and occupied; cells outside count as occupied.
+    pub fn is_occupied(&self, x: i64, y: i64) -> bool {
+        if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
+            return true;
+        }
+        self.cells
+            .get(y as usize * self.width + x as usize)
+            .is_none_or(|&c| c != 0)
+    }
+
+    /// The cell containing world point `[x, y]` (possibly outside the grid).
+    pub fn cell_of(&self, p: [f64; 2]) -> (i64, i64) {
+        (
+            ((p[0] - self.origin[0]) / self.resolution).floor() as i64,
+            ((p[1] - self.origin[1]) / self.resolution).floor() as i64,
+        )
+    }
+
+    /// World `[x, y]` of the centre of cell `(x, y)`.
+    pub fn center_of(&self, x: i64, y: i64) -> [f64; 2] {
+        [
+            self.origin[0] + (x as f64 + 0.5) * self.resolution,
+            self.origin[1] + (y as f64 + 0.5) * self.resolution,
+        ]
+    }
+}
+
+/// The request starting one execution attempt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillRequest {
+    /// The action to perform.
+    pub action: Action,
+    /// The target (for Put: the object being placed).
+    pub target: TargetInfo,
+    /// For Put: where to place the object.
+    pub place: Option<TargetInfo>,
+    /// The robot.
+    pub robot: RobotSpec,
+    /// Occupancy grid of the scene.
+    pub map: OccupancyGrid,
+    /// Control ticks allowed for this attempt.
+    pub budget_ticks: u32,
+    /// Attempt number within the subtask, from 1.
+    pub attempt: u32,
+    /// Seed for any randomness the skill uses.
+    pub seed: u64,
+}
+
+/// State of the gripper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct GripperState {
+    /// Whether the gripper is closed.
+    pub closed: bool,
+    /// Id of the object held by the magic grasp.
+    pub holding: Option<u32>,
+    /// Id of the articulated target whose handle is grasped.
+    pub handle: Option<u32>,
+}
+
+/// Per-tick state of the target.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TargetState {
+    /// Centre of its bounding box, world frame.
+    pub position: [f64; 3],
+    /// Orientation about z.
+    pub yaw: f64,
+    /// Joint position, for articulated targets.
+    pub joint_position: Option<f64>,
+    /// Handle position, world frame, for articulated targets.
+    pub handle: Option<[f64; 3]>,
+}
+
+/// A planar laser scan at the base's height, taken from the base centre.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Lidar {
+    /// Angle of the first beam relative to the base heading, rad.
+    pub angle_min: f64,
+    /// Angle between beams, rad (counter-clockwise).
+    pub angle_increment: f64,
+    /// Longest measurable range, m; beams that hit nothing report this value.
+    pub max_range: f64,
+    /// Measured ranges from the base centre, m.
+    pub ranges: Vec<f64>,
+}
+
+/// What a skill observes each control tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillObservation {
+    /// Control tick since [`Skill::begin`], from 0.
+    pub tick: u32,
+    /// Base pose `[x, y, yaw]`, world frame.
+    pub base: [f64; 3],
+    /// Base velocity `[v, ω]` actually achieved over the last tick.
+    pub base_velocity: [f64; 2],
+    /// Arm joint positions.
+    pub arm: [f64; ARM_DOF],
+    /// Grasp point, world frame.
+    pub grasp_point: [f64; 3],
+    /// Gripper state.
+    pub gripper: GripperState,
+    /// Target state.
+    pub target: TargetState,
+    /// Place state (Put only).
+    pub place: Option<TargetState>,
+    /// Laser scan.
+    pub lidar: Lidar,
+}
+
+/// An arm command.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ArmCommand {
+    /// Keep the joints where they are.
+    Hold,
+    /// Joint velocities (m/s, rad/s).
+    Velocity([f64; ARM_DOF]),
+    /// Joint position targets; the host moves each joint towards its target at up to its
+    /// maximum velocity.
+    Position([f64; ARM_DOF]),
+}
+
+/// A gripper command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GripperCommand {
+    /// Leave the gripper as it is.
+    Keep,
+    /// Open: releases a held object or handle.
+    Open,
+    /// Close: grasps the nearest graspable object or handle within the grasp radius.
+    Close,
+}
+
+/// A skill's own view of its progress.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase", tag = "status", content = "reason")]
+pub enum SkillStatus {
+    /// Still working.
+    Running,
+    /// The skill believes it succeeded (the host verifies).
+    Done,
+    /// The skill gave up, with a reason.
+    Failed(String),
+}
+
+/// One control tick's command.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillCommand {
+    /// Base velocity `[v, ω]`: forward speed (m/s) and turning rate (rad/s).
+    pub base: [f64; 2],
+    /// Arm command.
+    pub arm: ArmCommand,
+    /// Gripper command.
+    pub gripper: GripperCommand,
+    /// Progress.
+    pub status: SkillStatus,
+}
+
+impl SkillCommand {
+    /// Stand still and keep going.
+    pub fn idle() -> Self {
+        SkillCommand {
+            base: [0.0, 0.0],
+            arm: ArmCommand::Hold,
+            gripper: GripperCommand::Keep,
+            status: SkillStatus::Running,
+        }
+    }
+
+    /// Stand still and report success.
+    pub fn done() -> Self {
+        SkillCommand {
+            status: SkillStatus::Done,
+            ..SkillCommand::idle()
+        }
+    }
+
+    /// Stand still and report failure.
+    pub fn failed(reason: impl Into<String>) -> Self {
+        SkillCommand {
+            status: SkillStatus::Failed(reason.into()),
+            ..SkillCommand::idle()
+        }
+    }
+}
+
+/// A low-level skill: a closed-loop policy.
+pub trait Skill: Send {
+    /// Name, version, API version and implemented actions.
+    fn info(&self) -> SkillInfo;
+
+    /// Starts an attempt.
+    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError>;
+
+    /// Computes the command for one control tick.
+    fn step(&mut self, observation: &SkillObservation) -> Result<SkillCommand, PluginError>;
+
+    /// Ends the attempt (whatever its outcome); releases per-attempt state.
+    fn end(&mut self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_lookup_treats_outside_as_occupied() {
+        let grid = OccupancyGrid {
+            origin: [-1.0, -1.0],
+            resolution: 0.5,
+            width: 4,
+            height: 2,
+            cells: vec![0, 0, 1, 0, 0, 0, 0, 0],
+        };
+        assert!(!grid.is_occupied(0, 0));
+        assert!(grid.is_occupied(2, 0));
+        assert!(grid.is_occupied(-1, 0));
+        assert!(grid.is_occupied(0, 2));
+        assert_eq!(grid.cell_of([0.1, -0.6]), (2, 0));
+        assert_eq!(grid.center_of(2, 0), [0.25, -0.75]);
+    }
+
+    #[test]
+    fn status_serializes_with_reason() {
+        let json = serde_json::to_string(&SkillStatus::Failed("blocked".into())).expect("json");
+        assert_eq!(json, r#"{"status":"failed","reason":"blocked"}"#);
+    }
+}
