@@ -23,8 +23,8 @@ pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::PluginError;
 pub use kinematics::{ArmSpec, RobotSpec};
 pub use planner::{
-    HistoryEntry, Observation, OpenState, PlanRequest, PlanResponse, Planner, PlannerInfo, Prompt,
-    Relation, SeenObject, Support, TrialStart, View, ViewDirection,
+    HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse, Planner,
+    PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, View, ViewDirection,
 };
 pub use skill::{
     ArmCommand, GripperCommand, GripperState, JointInfo, JointKind, Lidar, OccupancyGrid, Skill,

@@ -33,10 +33,19 @@ pub struct TrialStart {
     pub trial: u32,
     /// Seed for any randomness the planner uses.
     pub seed: u64,
-    /// The models (skill names) the planner may name on its `Model:` line.
-    pub models: Vec<String>,
+    /// The models (skills) the planner may name on its `Model:` line.
+    pub models: Vec<ModelInfo>,
     /// The task's keypaths; only filled for privileged planners.
     pub keypaths: Vec<Vec<Subtask>>,
+}
+
+/// A model (skill) offered to the planner.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModelInfo {
+    /// Name to write on the `Model:` line.
+    pub name: String,
+    /// Actions it performs.
+    pub actions: Vec<crate::Action>,
 }
 
 /// One line of the execution history.
@@ -187,6 +196,8 @@ pub struct PlanRequest {
     pub feedback: Option<String>,
     /// What the robot observes now.
     pub observation: Observation,
+    /// The models offered on the `Model:` line.
+    pub models: Vec<ModelInfo>,
     /// The same facts rendered as EMMOE prompt text.
     pub prompt: Prompt,
 }

@@ -105,6 +105,9 @@ pub struct TargetInfo {
     pub joint: Option<JointInfo>,
     /// Surfaces objects can be put on or in.
     pub surfaces: Vec<Surface>,
+    /// For objects: the surface it rests on, if any (its clearance tells whether a top-down
+    /// approach fits).
+    pub support: Option<Surface>,
 }
 
 /// A 2-D occupancy grid of the static scene at the base's height (articulated parts in their
