@@ -40,7 +40,8 @@ pub struct ArmSpec {
 pub struct RobotSpec {
     /// Radius of the (cylindrical) base, m.
     pub base_radius: f64,
-    /// Height of the base collision cylinder, m.
+    /// Height of the robot's collision cylinder (base and torso), m. Anything lower than this
+    /// (a table top included) blocks the robot.
     pub base_height: f64,
     /// Largest forward/backward speed, m/s.
     pub max_linear_velocity: f64,
@@ -64,7 +65,7 @@ impl Default for RobotSpec {
         };
         RobotSpec {
             base_radius: 0.3,
-            base_height: 0.35,
+            base_height: 1.1,
             max_linear_velocity: 1.0,
             max_angular_velocity: 1.5,
             head_camera: [0.05, 0.0, 1.25],

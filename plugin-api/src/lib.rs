@@ -18,6 +18,7 @@ pub mod error;
 pub mod kinematics;
 pub mod planner;
 pub mod skill;
+pub mod text;
 
 pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::PluginError;

@@ -1,0 +1,265 @@
+//! A fixed-width text rendering of a [`MetricsReport`].
+
+use crate::{ErrorCode, ErrorGroup, MetricsReport, Summary};
+use homie_plugin_api::Action;
+use std::fmt::Write;
+
+/// Shown for an undefined value.
+const UNDEFINED: &str = "—";
+
+/// A ratio as a percentage with two decimals, or [`UNDEFINED`].
+fn percent(value: Option<f64>) -> String {
+    value.map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.2}", v * 100.0))
+}
+
+/// Renders `report` as three plain-text tables: the headline metrics (overall, per split, per
+/// attribute; percentages with two decimals, `—` when undefined), the skill success rates, and
+/// the error counts of successful and failed trials in the paper's buckets.
+pub fn render_table(report: &MetricsReport) -> String {
+    let mut out = String::new();
+    render_summaries(&mut out, report);
+    out.push('\n');
+    render_skills(&mut out, report);
+    out.push('\n');
+    render_errors(&mut out, report);
+    out
+}
+
+fn render_summaries(out: &mut String, report: &MetricsReport) {
+    let mut rows: Vec<(String, &Summary)> = vec![("overall".to_string(), &report.overall)];
+    rows.extend(
+        report
+            .by_split
+            .iter()
+            .map(|(name, s)| (format!("split {name}"), s)),
+    );
+    rows.extend(
+        report
+            .by_attribute
+            .iter()
+            .map(|(name, s)| (format!("attribute {name}"), s)),
+    );
+    let width = rows
+        .iter()
+        .map(|(label, _)| label.chars().count())
+        .chain(std::iter::once("group".len()))
+        .max()
+        .unwrap_or(0);
+    let _ = writeln!(
+        out,
+        "{:<width$} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+        "group", "trials", "SR %", "PLWSR %", "TP %", "SRR %", "SER %"
+    );
+    for (label, s) in rows {
+        let _ = writeln!(
+            out,
+            "{:<width$} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+            label,
+            s.trials,
+            percent(s.sr),
+            percent(s.plwsr),
+            percent(s.tp),
+            percent(s.srr),
+            percent(s.ser),
+        );
+    }
+    if let Some(goal) = report.goal_satisfied {
+        let _ = writeln!(out, "goal satisfied: {}%", percent(Some(goal)));
+    }
+}
+
+fn render_skills(out: &mut String, report: &MetricsReport) {
+    let _ = writeln!(
+        out,
+        "{:<6} {:>8} {:>9} {:>7}",
+        "skill", "attempts", "successes", "SR %"
+    );
+    let known = Action::ALL.iter().map(|a| a.as_str());
+    for name in known.filter(|name| report.skills.contains_key(*name)) {
+        if let Some(stat) = report.skills.get(name) {
+            let _ = writeln!(
+                out,
+                "{:<6} {:>8} {:>9} {:>7}",
+                name,
+                stat.attempts,
+                stat.successes,
+                percent(stat.sr)
+            );
+        }
+    }
+}
+
+fn render_errors(out: &mut String, report: &MetricsReport) {
+    let (s, f) = (&report.errors.successful, &report.errors.failed);
+    let _ = writeln!(
+        out,
+        "{:<6} {:>10} {:>10} {:>10} {:>10}",
+        "error", "successful", "per step %", "failed", "per step %"
+    );
+    let count = |g: &ErrorGroup, code: ErrorCode| g.by_bucket.get(&code).copied().unwrap_or(0);
+    let rate = |g: &ErrorGroup, code: ErrorCode| {
+        percent(g.by_bucket_per_step.get(&code).copied().flatten())
+    };
+    for code in ErrorCode::BUCKETS {
+        let _ = writeln!(
+            out,
+            "{:<6} {:>10} {:>10} {:>10} {:>10}",
+            code.as_str(),
+            count(s, code),
+            rate(s, code),
+            count(f, code),
+            rate(f, code)
+        );
+    }
+    let _ = writeln!(
+        out,
+        "{:<6} {:>10} {:>10} {:>10} {:>10}",
+        "total",
+        s.total,
+        percent(s.per_step),
+        f.total,
+        percent(f.per_step)
+    );
+    let steps = format!("{:<6} {:>10} {:>10} {:>10}", "steps", s.steps, "", f.steps);
+    let _ = writeln!(out, "{}", steps.trim_end());
+    let timeouts = |g: &ErrorGroup| g.by_code.get(&ErrorCode::E).copied().unwrap_or(0);
+    let _ = writeln!(
+        out,
+        "E2 includes E (time-outs): {} in successful trials, {} in failed trials",
+        timeouts(s),
+        timeouts(f)
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{fail, go, ok, pick, record};
+    use crate::{AttemptRecord, ErrorEvent, Step, score};
+    use homie_plugin_api::Subtask;
+
+    fn report() -> MetricsReport {
+        let keypaths = vec![vec![go("fridge"), pick("apple"), Subtask::end()]];
+        let mut good = record(
+            "1",
+            "train",
+            &["logical"],
+            keypaths.clone(),
+            vec![
+                ok(go("fridge")),
+                fail(pick("apple")),
+                ok(pick("apple")),
+                Step::end(true),
+            ],
+        );
+        good.errors = vec![ErrorEvent {
+            round: 2,
+            code: ErrorCode::E,
+        }];
+        good.attempts = vec![
+            AttemptRecord {
+                action: Action::GoTo,
+                success: true,
+            },
+            AttemptRecord {
+                action: Action::Pick,
+                success: false,
+            },
+            AttemptRecord {
+                action: Action::Pick,
+                success: true,
+            },
+        ];
+        let mut bad = record(
+            "95",
+            "test",
+            &[],
+            keypaths,
+            vec![fail(go("sofa")), ok(go("fridge"))],
+        );
+        bad.errors = vec![ErrorEvent {
+            round: 1,
+            code: ErrorCode::F2,
+        }];
+        score(&[good, bad])
+    }
+
+    #[test]
+    fn headline_table_is_fixed_width() {
+        let text = render_table(&report());
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[..5],
+            [
+                "group              trials    SR % PLWSR %    TP %   SRR %   SER %",
+                "overall                 2   50.00   37.50   66.67   50.00  100.00",
+                "split test              1    0.00    0.00   33.33    0.00       —",
+                "split train             1  100.00   75.00  100.00  100.00  100.00",
+                "attribute logical       1  100.00   75.00  100.00  100.00  100.00",
+            ]
+        );
+    }
+
+    #[test]
+    fn skill_and_error_tables() {
+        let text = render_table(&report());
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[5], "");
+        assert_eq!(
+            lines[6..12],
+            [
+                "skill  attempts successes    SR %",
+                "Go to         1         1  100.00",
+                "Pick          2         1   50.00",
+                "Put           0         0       —",
+                "Open          0         0       —",
+                "Close         0         0       —",
+            ]
+        );
+        assert_eq!(lines[12], "");
+        assert_eq!(
+            lines[13],
+            "error  successful per step %     failed per step %"
+        );
+        assert_eq!(
+            lines[14],
+            "F1              0       0.00          0       0.00"
+        );
+        assert_eq!(
+            lines[15],
+            "F2              0       0.00          1      50.00"
+        );
+        assert_eq!(
+            lines[23],
+            "E2              1      25.00          0       0.00"
+        );
+        assert_eq!(
+            lines[24],
+            "total           1      25.00          1      50.00"
+        );
+        assert_eq!(lines[25], "steps           4                     2");
+        assert_eq!(
+            lines[26],
+            "E2 includes E (time-outs): 1 in successful trials, 0 in failed trials"
+        );
+        assert_eq!(lines.len(), 27);
+    }
+
+    #[test]
+    fn goal_line_appears_only_when_reported() {
+        let mut rep = report();
+        assert!(!render_table(&rep).contains("goal satisfied"));
+        rep.goal_satisfied = Some(0.25);
+        assert!(render_table(&rep).contains("goal satisfied: 25.00%\n"));
+    }
+
+    #[test]
+    fn empty_report_renders_dashes() {
+        let text = render_table(&score(&[]));
+        let overall = text.lines().nth(1).expect("overall row");
+        assert_eq!(
+            overall,
+            "overall       0       —       —       —       —       —"
+        );
+    }
+}

@@ -1,0 +1,144 @@
+//! The physical world of one trial: a rapier3d simulation of a scene plus the robot.
+//!
+//! The world is the only mutable state of a trial. Plugins never touch it: skills send
+//! [`SkillCommand`](homie_plugin_api::SkillCommand)s that [`World::control_step`] integrates through
+//! physics, and everything they and the planner observe is read back through the query methods.
+
+mod build;
+pub mod geometry;
+pub mod grid;
+pub mod groups;
+mod query;
+mod robot;
+mod step;
+
+pub use robot::{CommandReport, RobotState};
+pub use step::StepStats;
+
+use crate::scene::{Affordances, JointDef, LocalBox, Scene, SurfaceDef};
+use homie_plugin_api::{JointKind, OccupancyGrid, RobotSpec, TargetKind};
+use rapier3d::control::KinematicCharacterController;
+use rapier3d::prelude::*;
+use std::sync::Arc;
+
+/// Index of an entity (room, furniture or object) in a world; stable for the world's life and
+/// identical across worlds built from the same scene.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct EntityId(pub u32);
+
+/// Something with a name in the world.
+#[derive(Debug, Clone)]
+pub struct Entity {
+    /// Its id.
+    pub id: EntityId,
+    /// Scene name.
+    pub name: String,
+    /// Other names.
+    pub aliases: Vec<String>,
+    /// Category.
+    pub category: String,
+    /// Room, furniture or object.
+    pub kind: TargetKind,
+    /// Affordances (none for rooms).
+    pub affordances: Affordances,
+    /// Index into the scene's rooms, furniture or objects (by `kind`).
+    pub scene_index: usize,
+    /// The entity's body (fixed for furniture, dynamic for objects; none for rooms).
+    body: Option<RigidBodyHandle>,
+    /// Its bounding box in the body frame (furniture frame for furniture, closed state).
+    bounds: LocalBox,
+    /// The articulated link of openable furniture.
+    link: Option<Link>,
+    /// Surfaces things can rest on.
+    surfaces: Vec<SurfaceDef>,
+}
+
+/// The moving link of openable furniture.
+#[derive(Debug, Clone)]
+struct Link {
+    body: RigidBodyHandle,
+    def: JointDef,
+}
+
+/// The physical world of one trial.
+pub struct World {
+    scene: Arc<Scene>,
+    physics: PhysicsWorld,
+    entities: Vec<Entity>,
+    robot: RobotState,
+    controller: KinematicCharacterController,
+    static_grid: OccupancyGrid,
+    stats: StepStats,
+}
+
+impl World {
+    /// Builds the world for a scene with the robot at `start` (`[x, y, yaw]`), then lets the
+    /// objects settle.
+    pub fn new(scene: Arc<Scene>, robot: RobotSpec, start: [f64; 3]) -> World {
+        build::build(scene, robot, start)
+    }
+
+    /// The scene this world was built from.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Every entity, rooms first, then furniture, then objects.
+    pub fn entities(&self) -> &[Entity] {
+        &self.entities
+    }
+
+    /// One entity.
+    pub fn entity(&self, id: EntityId) -> &Entity {
+        &self.entities[id.0 as usize]
+    }
+
+    /// The robot's state.
+    pub fn robot(&self) -> &RobotState {
+        &self.robot
+    }
+
+    /// Counters of physics work done so far.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+
+    /// The object held by the magic grasp.
+    pub fn held(&self) -> Option<EntityId> {
+        self.robot.hold.as_ref().map(|h| h.entity)
+    }
+
+    /// The current position of an entity's joint, for openable furniture.
+    pub fn joint_position(&self, id: EntityId) -> Option<f64> {
+        let entity = self.entity(id);
+        let link = entity.link.as_ref()?;
+        let parent = self.physics.bodies.get(entity.body?)?.position();
+        let child = self.physics.bodies.get(link.body)?.position();
+        let relative = parent.inv_mul(child);
+        let axis = geometry::vec3(link.def.axis);
+        Some(match link.def.kind {
+            JointKind::Prismatic => f64::from(relative.translation.dot(axis)),
+            JointKind::Revolute => {
+                let q = relative.rotation;
+                let s = Vec3::new(q.x, q.y, q.z).dot(axis);
+                let angle = 2.0 * f64::from(s).atan2(f64::from(q.w));
+                geometry::wrap_angle(angle)
+            }
+        })
+    }
+
+    /// Whether openable furniture is open (joint at or past its open threshold).
+    pub fn is_open(&self, id: EntityId) -> Option<bool> {
+        let open_at = self.entity(id).link.as_ref()?.def.open_at;
+        Some(self.joint_position(id)? >= open_at)
+    }
+
+    /// Whether openable furniture is closed (joint at or below its closed threshold).
+    pub fn is_closed(&self, id: EntityId) -> Option<bool> {
+        let closed_at = self.entity(id).link.as_ref()?.def.closed_at;
+        Some(self.joint_position(id)? <= closed_at)
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,177 @@
+//! The robot's state and how commands drive it: clamping to limits, arm integration, forward
+//! kinematics of the grasp point.
+
+use super::EntityId;
+use super::build::base_collider;
+use super::geometry::{vec3, yaw_pose, yaw_rotation};
+use homie_plugin_api::kinematics::{ARM_DOF, base_to_world};
+use homie_plugin_api::{ArmCommand, RobotSpec, SkillCommand};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// A held object: the fixed joint of the magic grasp and the object's pose in the gripper frame.
+#[derive(Debug, Clone)]
+pub(crate) struct Hold {
+    pub entity: EntityId,
+    pub joint: ImpulseJointHandle,
+    pub offset: Pose,
+}
+
+/// What the host had to correct in one command (recorded, never fatal).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CommandReport {
+    /// A base velocity exceeded its limit and was clamped.
+    pub base_clamped: bool,
+    /// An arm velocity or target exceeded its limits and was clamped.
+    pub arm_clamped: bool,
+    /// A value was not finite and was replaced by zero / the current position.
+    pub non_finite: bool,
+}
+
+impl CommandReport {
+    /// Whether anything was corrected.
+    pub fn any(&self) -> bool {
+        self.base_clamped || self.arm_clamped || self.non_finite
+    }
+}
+
+/// The robot: base pose, arm joints, gripper.
+#[derive(Debug, Clone)]
+pub struct RobotState {
+    /// Its description.
+    pub spec: RobotSpec,
+    /// Base pose `[x, y, yaw]`.
+    pub pose: [f64; 3],
+    /// Base velocity `[v, ω]` achieved over the last control tick.
+    pub velocity: [f64; 2],
+    /// Arm joint positions.
+    pub arm: [f64; ARM_DOF],
+    /// Whether the gripper is closed.
+    pub gripper_closed: bool,
+    /// Distance the base has travelled, m.
+    pub path_length: f64,
+    pub(crate) base_body: RigidBodyHandle,
+    pub(crate) gripper_body: RigidBodyHandle,
+    pub(crate) base_command: [f64; 2],
+    pub(crate) arm_command: ArmCommand,
+    pub(crate) hold: Option<Hold>,
+    pub(crate) handle: Option<EntityId>,
+}
+
+fn finite_or(value: f64, fallback: f64, report: &mut CommandReport) -> f64 {
+    if value.is_finite() {
+        value
+    } else {
+        report.non_finite = true;
+        fallback
+    }
+}
+
+fn clamp_reported(value: f64, lo: f64, hi: f64, flag: &mut bool) -> f64 {
+    let clamped = value.clamp(lo, hi);
+    if clamped != value {
+        *flag = true;
+    }
+    clamped
+}
+
+impl RobotState {
+    /// Creates the base and gripper bodies at `start`, arm at rest, gripper open.
+    pub(crate) fn spawn(
+        physics: &mut PhysicsWorld,
+        spec: RobotSpec,
+        start: [f64; 3],
+    ) -> RobotState {
+        let base_body = physics.insert_body(
+            RigidBodyBuilder::kinematic_position_based()
+                .pose(yaw_pose([start[0], start[1], 0.0], start[2])),
+        );
+        physics.insert_collider(base_collider(&spec), Some(base_body));
+        let arm = spec.arm.rest;
+        let grasp = base_to_world(start, spec.arm.forward(&arm));
+        let gripper_body = physics.insert_body(
+            RigidBodyBuilder::kinematic_position_based().pose(yaw_pose(grasp, start[2] + arm[1])),
+        );
+        RobotState {
+            spec,
+            pose: start,
+            velocity: [0.0, 0.0],
+            arm,
+            gripper_closed: false,
+            path_length: 0.0,
+            base_body,
+            gripper_body,
+            base_command: [0.0, 0.0],
+            arm_command: ArmCommand::Hold,
+            hold: None,
+            handle: None,
+        }
+    }
+
+    /// Takes a command for the coming control tick, clamped to the robot's limits.
+    pub(crate) fn accept(&mut self, command: &SkillCommand) -> CommandReport {
+        let mut report = CommandReport::default();
+        let v_max = self.spec.max_linear_velocity;
+        let w_max = self.spec.max_angular_velocity;
+        let v = finite_or(command.base[0], 0.0, &mut report);
+        let w = finite_or(command.base[1], 0.0, &mut report);
+        self.base_command = [
+            clamp_reported(v, -v_max, v_max, &mut report.base_clamped),
+            clamp_reported(w, -w_max, w_max, &mut report.base_clamped),
+        ];
+        let limits = self.spec.arm.limits;
+        self.arm_command = match command.arm {
+            ArmCommand::Hold => ArmCommand::Hold,
+            ArmCommand::Velocity(v) => ArmCommand::Velocity(std::array::from_fn(|k| {
+                let value = finite_or(v[k], 0.0, &mut report);
+                let m = limits[k].max_velocity;
+                clamp_reported(value, -m, m, &mut report.arm_clamped)
+            })),
+            ArmCommand::Position(q) => ArmCommand::Position(std::array::from_fn(|k| {
+                let value = finite_or(q[k], self.arm[k], &mut report);
+                clamp_reported(
+                    value,
+                    limits[k].lower,
+                    limits[k].upper,
+                    &mut report.arm_clamped,
+                )
+            })),
+        };
+        report
+    }
+
+    /// Moves the arm joints over `dt` according to the current arm command.
+    pub(crate) fn integrate_arm(&mut self, dt: f64) {
+        let limits = self.spec.arm.limits;
+        for k in 0..ARM_DOF {
+            let step = limits[k].max_velocity * dt;
+            let next = match self.arm_command {
+                ArmCommand::Hold => self.arm[k],
+                ArmCommand::Velocity(v) => self.arm[k] + v[k] * dt,
+                ArmCommand::Position(q) => self.arm[k] + (q[k] - self.arm[k]).clamp(-step, step),
+            };
+            self.arm[k] = next.clamp(limits[k].lower, limits[k].upper);
+        }
+    }
+
+    /// The grasp point in the world.
+    pub fn grasp_point(&self) -> [f64; 3] {
+        base_to_world(self.pose, self.spec.arm.forward(&self.arm))
+    }
+
+    /// Pose of the gripper body: at the grasp point, turned with the base and shoulder yaw.
+    pub(crate) fn gripper_pose(&self) -> Pose {
+        Pose::from_parts(
+            vec3(self.grasp_point()),
+            yaw_rotation(self.pose[2] + self.arm[1]),
+        )
+    }
+
+    /// Whether the arm is at its rest pose (within `tolerance` on every joint).
+    pub fn arm_at_rest(&self, tolerance: f64) -> bool {
+        self.arm
+            .iter()
+            .zip(&self.spec.arm.rest)
+            .all(|(q, r)| (q - r).abs() <= tolerance)
+    }
+}

@@ -1,0 +1,292 @@
+//! Stepping: one control tick = [`SUBSTEPS`] physics steps, with the base moved by a sliding
+//! character controller, the arm integrated, and the magic grasp enforced.
+
+use super::geometry::{arr3, vec3, yaw_pose};
+use super::groups::{BASE_OBSTACLES, HELD_GROUPS, OBJECT_GROUPS};
+use super::robot::{CommandReport, Hold};
+use super::{EntityId, World};
+use homie_plugin_api::{CONTROL_HZ, GripperCommand, PHYSICS_HZ, SkillCommand, TargetKind};
+use rapier3d::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Physics step, s.
+pub const PHYSICS_DT: f64 = 1.0 / PHYSICS_HZ as f64;
+/// Physics steps per control tick.
+pub const SUBSTEPS: u32 = PHYSICS_HZ / CONTROL_HZ;
+/// Stiffness of the handle grasp's spring, N/m.
+const HANDLE_STIFFNESS: f64 = 400.0;
+/// Damping of the handle grasp's spring, N·s/m.
+const HANDLE_DAMPING: f64 = 40.0;
+
+/// Counters of the work a world has done.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepStats {
+    /// Control ticks stepped.
+    pub control_ticks: u64,
+    /// Physics steps run.
+    pub physics_steps: u64,
+    /// Wall-clock nanoseconds spent inside rapier's step (not part of any journal).
+    pub physics_nanos: u64,
+}
+
+impl World {
+    /// Applies one control tick's command and advances physics by one control period.
+    pub fn control_step(&mut self, command: &SkillCommand) -> CommandReport {
+        let report = self.robot.accept(command);
+        match command.gripper {
+            GripperCommand::Keep => {}
+            GripperCommand::Open => self.release(),
+            GripperCommand::Close => self.close_gripper(),
+        }
+        let start = self.robot.pose;
+        for _ in 0..SUBSTEPS {
+            self.substep();
+        }
+        let period = 1.0 / f64::from(CONTROL_HZ);
+        let (dx, dy) = (self.robot.pose[0] - start[0], self.robot.pose[1] - start[1]);
+        let heading = start[2].cos() * dx + start[2].sin() * dy;
+        let turned = super::geometry::wrap_angle(self.robot.pose[2] - start[2]);
+        self.robot.velocity = [heading / period, turned / period];
+        self.stats.control_ticks += 1;
+        report
+    }
+
+    fn substep(&mut self) {
+        let dt = PHYSICS_DT;
+        self.robot.integrate_arm(dt);
+        self.move_base(dt);
+        let gripper = self.robot.gripper_pose();
+        if let Some(body) = self.physics.bodies.get_mut(self.robot.gripper_body) {
+            body.set_next_kinematic_position(gripper);
+        }
+        self.pull_handle();
+        let started = Instant::now();
+        self.physics.step();
+        self.stats.physics_nanos += started.elapsed().as_nanos() as u64;
+        self.stats.physics_steps += 1;
+        self.enforce_grasp_limits();
+    }
+
+    /// Moves the base through the sliding character controller: it never enters obstacles.
+    fn move_base(&mut self, dt: f64) {
+        let [v, w] = self.robot.base_command;
+        let pose = self.robot.pose;
+        let desired = Vector::new(
+            (v * pose[2].cos() * dt) as f32,
+            (v * pose[2].sin() * dt) as f32,
+            0.0,
+        );
+        let spec = &self.robot.spec;
+        let shape = rapier3d::parry::shape::Cylinder::new(
+            (spec.base_height / 2.0) as f32,
+            spec.base_radius as f32,
+        );
+        let shape_pose = Pose::from_parts(
+            Vector::new(
+                pose[0] as f32,
+                pose[1] as f32,
+                (spec.base_height / 2.0 + 0.01) as f32,
+            ),
+            Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        );
+        let mut moved = [0.0, 0.0];
+        if v != 0.0 {
+            let filter = QueryFilter::default()
+                .groups(BASE_OBSTACLES)
+                .exclude_rigid_body(self.robot.base_body);
+            let queries = self.physics.query_pipeline_with_filter(filter);
+            let movement = self.controller.move_shape(
+                dt as f32,
+                &queries,
+                &shape,
+                &shape_pose,
+                desired,
+                |_| {},
+            );
+            moved = [
+                f64::from(movement.translation.x),
+                f64::from(movement.translation.y),
+            ];
+        }
+        let next = [
+            pose[0] + moved[0],
+            pose[1] + moved[1],
+            super::geometry::wrap_angle(pose[2] + w * dt),
+        ];
+        self.robot.path_length += moved[0].hypot(moved[1]);
+        self.robot.pose = next;
+        if let Some(body) = self.physics.bodies.get_mut(self.robot.base_body) {
+            body.set_next_kinematic_position(yaw_pose([next[0], next[1], 0.0], next[2]));
+        }
+    }
+
+    /// The handle grasp: a spring-damper pulling the handle towards the grasp point.
+    fn pull_handle(&mut self) {
+        let Some(id) = self.robot.handle else { return };
+        let Some(handle) = self.handle_world(id) else {
+            return;
+        };
+        let Some(link) = self.entity(id).link.as_ref().map(|l| l.body) else {
+            return;
+        };
+        let grasp = self.robot.grasp_point();
+        let Some(body) = self.physics.bodies.get_mut(link) else {
+            return;
+        };
+        let velocity = arr3(body.velocity_at_point(vec3(handle)));
+        let force: [f64; 3] = std::array::from_fn(|k| {
+            HANDLE_STIFFNESS * (grasp[k] - handle[k]) - HANDLE_DAMPING * velocity[k]
+        });
+        body.reset_forces(false);
+        body.add_force_at_point(vec3(force), vec3(handle), true);
+    }
+
+    /// Drops a hold or a handle whose grasp point has moved beyond the grasp radius.
+    fn enforce_grasp_limits(&mut self) {
+        let radius = self.robot.spec.grasp_radius;
+        let grasp = self.robot.grasp_point();
+        if let Some(hold) = &self.robot.hold {
+            let expected = arr3((self.robot.gripper_pose() * hold.offset).translation);
+            let actual = self.body_position(hold.entity);
+            if actual.is_none_or(|p| distance(p, expected) > radius) {
+                self.release_object();
+            }
+        }
+        if let Some(id) = self.robot.handle {
+            if self
+                .handle_world(id)
+                .is_none_or(|h| distance(h, grasp) > radius)
+            {
+                self.release_handle();
+            }
+        }
+    }
+
+    /// Closes the gripper: grasps the nearest graspable object within the grasp radius, else the
+    /// nearest handle within it, else closes on nothing.
+    fn close_gripper(&mut self) {
+        if self.robot.gripper_closed {
+            return;
+        }
+        self.robot.gripper_closed = true;
+        let grasp = self.robot.grasp_point();
+        let radius = self.robot.spec.grasp_radius;
+        let object = self
+            .entities
+            .iter()
+            .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
+            .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
+            .filter(|(_, d)| *d <= radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((id, _)) = object {
+            self.attach(id);
+            return;
+        }
+        let handle = self
+            .entities
+            .iter()
+            .filter(|e| e.link.is_some())
+            .filter_map(|e| Some((e.id, distance(self.handle_world(e.id)?, grasp))))
+            .filter(|(_, d)| *d <= radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((id, _)) = handle {
+            self.robot.handle = Some(id);
+        }
+    }
+
+    /// Fixes an object to the gripper at its current offset.
+    fn attach(&mut self, id: EntityId) {
+        let Some(body_handle) = self.entity(id).body else {
+            return;
+        };
+        let Some(object_pose) = self.physics.bodies.get(body_handle).map(|b| *b.position()) else {
+            return;
+        };
+        let gripper = self.robot.gripper_pose();
+        let offset = gripper.inv_mul(&object_pose);
+        let joint = FixedJointBuilder::new()
+            .local_frame1(offset)
+            .local_frame2(Pose::IDENTITY);
+        let handle = self
+            .physics
+            .insert_impulse_joint(self.robot.gripper_body, body_handle, joint);
+        self.set_object_groups(body_handle, HELD_GROUPS);
+        self.robot.hold = Some(Hold {
+            entity: id,
+            joint: handle,
+            offset,
+        });
+    }
+
+    /// Opens the gripper, releasing whatever it holds.
+    fn release(&mut self) {
+        self.robot.gripper_closed = false;
+        self.release_object();
+        self.release_handle();
+    }
+
+    fn release_object(&mut self) {
+        if let Some(hold) = self.robot.hold.take() {
+            self.physics.remove_impulse_joint(hold.joint);
+            if let Some(body) = self.entity(hold.entity).body {
+                self.set_object_groups(body, OBJECT_GROUPS);
+            }
+        }
+    }
+
+    fn release_handle(&mut self) {
+        if let Some(id) = self.robot.handle.take() {
+            if let Some(body) = self.entity(id).link.as_ref().map(|l| l.body) {
+                if let Some(body) = self.physics.bodies.get_mut(body) {
+                    body.reset_forces(true);
+                }
+            }
+        }
+    }
+
+    fn set_object_groups(&mut self, body: RigidBodyHandle, groups: InteractionGroups) {
+        let colliders: Vec<ColliderHandle> = self
+            .physics
+            .bodies
+            .get(body)
+            .map(|b| b.colliders().to_vec())
+            .unwrap_or_default();
+        for handle in colliders {
+            if let Some(collider) = self.physics.colliders.get_mut(handle) {
+                collider.set_collision_groups(groups);
+            }
+        }
+    }
+
+    /// Distance from a point to the surface of an entity's colliders (0 inside).
+    pub fn surface_distance(&self, id: EntityId, point: [f64; 3]) -> Option<f64> {
+        let body = self.physics.bodies.get(self.entity(id).body?)?;
+        body.colliders()
+            .iter()
+            .filter_map(|h| self.physics.colliders.get(*h))
+            .map(|c| {
+                let projection = c.shape().project_point(c.position(), vec3(point), true);
+                f64::from((projection.point - vec3(point)).length())
+            })
+            .min_by(f64::total_cmp)
+    }
+
+    /// Current world position of an entity's body origin.
+    pub(crate) fn body_position(&self, id: EntityId) -> Option<[f64; 3]> {
+        let body = self.physics.bodies.get(self.entity(id).body?)?;
+        Some(arr3(body.translation()))
+    }
+
+    /// Current world position of an openable entity's handle.
+    pub fn handle_world(&self, id: EntityId) -> Option<[f64; 3]> {
+        let link = self.entity(id).link.as_ref()?;
+        let body = self.physics.bodies.get(link.body)?;
+        Some(arr3(body.position().transform_point(vec3(link.def.handle))))
+    }
+}
+
+/// Euclidean distance.
+pub fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}

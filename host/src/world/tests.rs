@@ -1,0 +1,225 @@
+use super::*;
+use crate::scene;
+use homie_plugin_api::{ArmCommand, GripperCommand, Relation, SkillCommand};
+use std::path::Path;
+
+pub(crate) fn apartment() -> Arc<Scene> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/apartment.toml");
+    Arc::new(scene::load(&path).expect("bundled scene is valid"))
+}
+
+fn world_at(start: [f64; 3]) -> World {
+    World::new(apartment(), RobotSpec::default(), start)
+}
+
+fn id(world: &World, name: &str) -> EntityId {
+    world
+        .entities()
+        .iter()
+        .find(|e| e.name == name)
+        .expect("entity")
+        .id
+}
+
+fn drive(world: &mut World, v: f64, w: f64, ticks: u32) {
+    let command = SkillCommand {
+        base: [v, w],
+        ..SkillCommand::idle()
+    };
+    for _ in 0..ticks {
+        world.control_step(&command);
+    }
+}
+
+#[test]
+fn objects_settle_on_their_surfaces() {
+    let world = world_at([6.5, 2.0, 0.0]);
+    for (object, place, relation) in [
+        ("apple", "counter", Relation::On),
+        ("milk", "fridge", Relation::In),
+        ("short_can", "fridge", Relation::In),
+        ("spoon", "top_drawer", Relation::In),
+        ("fork", "bottom_drawer", Relation::In),
+        ("sponge", "sink", Relation::In),
+        ("remote", "coffee_table", Relation::On),
+        ("pillow", "sofa", Relation::On),
+    ] {
+        let support = world.support_of(id(&world, object));
+        assert_eq!(
+            support.map(|(f, _, r)| (f, r)),
+            Some((id(&world, place), relation)),
+            "{object}"
+        );
+    }
+    let fridge = id(&world, "fridge");
+    assert_eq!(world.is_open(fridge), Some(false));
+    assert!(world.joint_position(fridge).is_some_and(|q| q.abs() < 0.01));
+}
+
+#[test]
+fn the_base_slides_along_walls_and_never_passes_through() {
+    // Drive east into the outer wall at x = 10 (inner face at 9.95).
+    let mut world = world_at([8.5, 1.0, 0.0]);
+    drive(&mut world, 1.0, 0.0, 120);
+    let x = world.robot().pose[0];
+    assert!(x <= 9.95 - 0.3 + 0.02, "base entered the wall: x = {x}");
+    assert!(x > 9.5, "base stopped early: x = {x}");
+    // Diagonally into the wall: it slides along it.
+    let mut world = world_at([8.5, 1.0, 0.5]);
+    drive(&mut world, 1.0, 0.0, 120);
+    let [x, y, _] = world.robot().pose;
+    assert!(x <= 9.95 - 0.3 + 0.02 && y > 2.5, "no slide: {x}, {y}");
+}
+
+#[test]
+fn the_base_cannot_drive_through_furniture() {
+    // Coffee table spans x 6.65..7.75 at y = 4; drive north into it from below.
+    let mut world = world_at([7.2, 2.5, std::f64::consts::FRAC_PI_2]);
+    drive(&mut world, 0.8, 0.0, 150);
+    let y = world.robot().pose[1];
+    assert!(y <= 3.7 - 0.3 + 0.02, "base entered the table: y = {y}");
+    assert!(world.robot().path_length > 0.5);
+}
+
+#[test]
+fn magic_grasp_holds_within_radius_only() {
+    // Stand in front of the counter facing it (south) near the apple at (1.1, 0.37, 0.94).
+    let mut world = world_at([1.1, 1.2, -std::f64::consts::FRAC_PI_2]);
+    let apple = id(&world, "apple");
+    // Closing far away grasps nothing.
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Close,
+        ..SkillCommand::idle()
+    });
+    assert_eq!(world.held(), None);
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Open,
+        ..SkillCommand::idle()
+    });
+    // Search joint space for a configuration whose grasp point is just above the apple.
+    let spec = world.robot().spec.clone();
+    let goal = [1.1, 0.37, 0.94 + 0.08];
+    let mut best = (f64::INFINITY, spec.arm.rest);
+    for lift in [0.0, 0.1, 0.2, 0.3, 0.4] {
+        for i in 0..40 {
+            for j in 0..40 {
+                let q = [
+                    lift,
+                    0.0,
+                    -1.6 + 3.2 * i as f64 / 39.0,
+                    -2.6 + 5.2 * j as f64 / 39.0,
+                    -1.2,
+                ];
+                let p = homie_plugin_api::kinematics::base_to_world(
+                    world.robot().pose,
+                    spec.arm.forward(&q),
+                );
+                let d = step::distance(p, goal);
+                if d < best.0 {
+                    best = (d, q);
+                }
+            }
+        }
+    }
+    assert!(
+        best.0 < 0.06,
+        "no configuration reaches the apple: {}",
+        best.0
+    );
+    let reach = SkillCommand {
+        arm: ArmCommand::Position(best.1),
+        ..SkillCommand::idle()
+    };
+    for _ in 0..150 {
+        world.control_step(&reach);
+    }
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Close,
+        ..SkillCommand::idle()
+    });
+    assert_eq!(world.held(), Some(apple));
+    // Lift: the apple follows.
+    let mut up = best.1;
+    up[0] += 0.0;
+    up[2] += 0.3;
+    for _ in 0..60 {
+        world.control_step(&SkillCommand {
+            arm: ArmCommand::Position(up),
+            ..SkillCommand::idle()
+        });
+    }
+    assert_eq!(world.held(), Some(apple));
+    assert!(world.support_of(apple).is_none());
+    assert!(world.entity_box(apple).center[2] > 1.0);
+    // Release: it falls back onto the counter.
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Open,
+        ..SkillCommand::idle()
+    });
+    for _ in 0..60 {
+        world.control_step(&SkillCommand::idle());
+    }
+    assert_eq!(world.held(), None);
+    assert_eq!(
+        world.support_of(apple).map(|s| s.0),
+        Some(id(&world, "counter"))
+    );
+}
+
+#[test]
+fn nothing_inside_the_closed_fridge_is_visible() {
+    // Facing the fridge from 1.5 m.
+    let world = world_at([2.0, 4.0, std::f64::consts::PI]);
+    let seen: Vec<String> = world
+        .visible(0.0)
+        .into_iter()
+        .map(|(e, _)| world.entity(e).name.clone())
+        .collect();
+    assert!(seen.contains(&"fridge".to_string()), "{seen:?}");
+    for inside in ["milk", "juice", "short_can"] {
+        assert!(
+            !seen.contains(&inside.to_string()),
+            "{inside} seen through the door: {seen:?}"
+        );
+    }
+    // The kitchen table is behind-left; the counter is to the left (south).
+    let left: Vec<String> = world
+        .visible(std::f64::consts::FRAC_PI_2)
+        .into_iter()
+        .map(|(e, _)| world.entity(e).name.clone())
+        .collect();
+    assert!(left.contains(&"counter".to_string()), "{left:?}");
+}
+
+#[test]
+fn the_grid_marks_furniture_and_walls_but_not_open_floor() {
+    let world = world_at([6.5, 2.0, 0.0]);
+    let grid = world.occupancy_grid();
+    let occupied = |x: f64, y: f64| {
+        let (i, j) = grid.cell_of([x, y]);
+        grid.is_occupied(i, j)
+    };
+    assert!(occupied(7.2, 4.0), "coffee table");
+    assert!(occupied(4.5, 1.0), "wall");
+    assert!(occupied(0.42, 4.0), "fridge");
+    assert!(!occupied(4.5, 3.5), "doorway");
+    assert!(!occupied(6.5, 2.0), "open floor");
+    assert!(
+        occupied(2.6 + 0.2, 2.6),
+        "the kitchen table top blocks the robot's body"
+    );
+    assert!(!occupied(2.6, 3.5), "beside the kitchen table");
+}
+
+#[test]
+fn same_commands_give_identical_states() {
+    let run = || {
+        let mut world = world_at([6.5, 2.0, 1.0]);
+        drive(&mut world, 0.7, 0.4, 90);
+        (
+            world.robot().pose,
+            world.entity_box(id(&world, "apple")).center,
+        )
+    };
+    assert_eq!(run(), run());
+}

@@ -1,0 +1,1077 @@
+//! The EMMOE text protocol: the system prompt, the round instruction and the parser for planner
+//! answers (`Analysis: … / Subtask: [Action, target] / Model: …`).
+//!
+//! Everything here is deterministic, pure string work so that the host, language-model planners
+//! and scoring tools render and read exactly the same text.
+//!
+//! ## Round instruction
+//! [`render_instruction`] produces one line each (every line, the last included, ends in `\n`):
+//!
+//! ```text
+//! Task: Put the apple in the fridge
+//! Inventory: None
+//! Historical Execution: (1) Go to, fridge(success) (2) Open, fridge(fail)
+//! Feedback: Unable to open, the target is far away
+//! Observation: You are in the kitchen. Front view: fridge (closed), apple (on table). Left view: nothing. Back view: nothing. Right view: nothing.
+//! Now based on the instruction above, please output Analysis, Subtask and Model in the mentioned format.
+//! ```
+//!
+//! (the history line keeps the trailing space of its last entry).
+//!
+//! ## Parsing answers
+//! [`parse_response`] finds the labels `Analysis`, `Subtask` and `Model` case-insensitively
+//! anywhere in the text, with or without markdown decoration (`**Subtask:**`, `### Subtask`,
+//! bullets, code fences, backticks, quotes), and reads the first bracket pair after the first
+//! `Subtask` label. An action outside the action list is *not* a parse error: it parses with
+//! [`ParsedResponse::action`] `None`, so the host can report F1.
+
+use crate::{Action, HistoryEntry, ModelInfo, Observation, OpenState, Relation, Subtask};
+use serde::{Deserialize, Serialize};
+
+/// The last line of every round instruction.
+pub const INSTRUCTION_TAIL: &str = "Now based on the instruction above, please output Analysis, Subtask and Model in the mentioned format.";
+
+/// Replaces line breaks by spaces so that a value stays on its line.
+fn one_line(text: &str) -> String {
+    if text.contains(['\n', '\r']) {
+        text.replace("\r\n", " ").replace(['\n', '\r'], " ")
+    } else {
+        text.to_string()
+    }
+}
+
+/// Renders the EMMOE-style system prompt offering `models` (in the given order).
+///
+/// It states the five inputs, the one-hand rules, the visibility rule, open-before-pick,
+/// go-to-before-interacting, the action list, the exact three-line output format and the offered
+/// models with the actions each performs.
+pub fn system_prompt(models: &[ModelInfo]) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "You are the high-level planner of a one-hand mobile manipulation robot in a household \
+         environment. Your job is to break the task down into subtasks and to output only the next \
+         subtask the robot should execute.\n\n",
+    );
+    s.push_str("Each round you receive five inputs:\n");
+    s.push_str("1. Task: the task you need to complete.\n");
+    s.push_str("2. Inventory: the object held in your hand, or None if your hand is empty.\n");
+    s.push_str(
+        "3. Historical Execution: the subtasks executed so far, each followed by (success) or \
+         (fail); None in the first round.\n",
+    );
+    s.push_str(
+        "4. Feedback: the feedback on the last subtask, explaining why it failed; None if it \
+         succeeded.\n",
+    );
+    s.push_str(
+        "5. Observation: what you see from where you stand, in four first-person views (front, \
+         left, back and right; you turn in place by exactly 90 degrees between views), with the \
+         visible objects, whether they are open or closed, and what they are on or in.\n\n",
+    );
+    s.push_str("Rules:\n");
+    s.push_str(
+        "- You are a one-hand robot: you cannot Pick, Open or Close while your hand is holding \
+         an object, and you cannot Put when your hand is empty.\n",
+    );
+    s.push_str("- You can only go to or interact with objects you can see in the observation.\n");
+    s.push_str(
+        "- If an object is inside a closed receptacle, you must Open the receptacle before you \
+         Pick the object from it; likewise open it before you Put something into it.\n",
+    );
+    s.push_str(
+        "- You must Go to an object before you interact with it (Pick, Put, Open or Close).\n",
+    );
+    s.push_str(
+        "- Output only the next subtask, strictly in the format below, and nothing else.\n\n",
+    );
+    s.push_str("Action list: Go to, Pick, Put, Open, Close, End\n");
+    s.push_str("- [Go to, target]: move to an object, a piece of furniture or a room.\n");
+    s.push_str("- [Pick, object]: pick up the object.\n");
+    s.push_str("- [Put, object, place]: put the held object on or into the place.\n");
+    s.push_str("- [Open, target]: open a door or a drawer.\n");
+    s.push_str("- [Close, target]: close a door or a drawer.\n");
+    s.push_str("- [End]: the task is finished.\n\n");
+    s.push_str(
+        "Model list (write one of these names on the Model line; it must perform the action of \
+         your subtask):\n",
+    );
+    if models.is_empty() {
+        s.push_str("- (no models offered)\n");
+    }
+    for model in models {
+        let actions: Vec<&str> = model.actions.iter().map(|a| a.as_str()).collect();
+        s.push_str(&format!(
+            "- {}: {}\n",
+            one_line(&model.name),
+            actions.join(", ")
+        ));
+    }
+    s.push('\n');
+    s.push_str("Output format (exactly these three lines):\n");
+    s.push_str("Analysis: <your reasoning about the situation and the next step>\n");
+    s.push_str("Subtask: [Action, target]\n");
+    s.push_str("Model: <one model name from the model list>\n");
+    s.push_str("For Put write [Put, object, place]; when the task is finished write [End].\n");
+    if let Some(go_to) = models.iter().find(|m| m.actions.contains(&Action::GoTo)) {
+        s.push_str("\nExample:\n");
+        s.push_str(
+            "Analysis: The task needs the apple, which I can see on the table in front of me; my \
+             hand is empty, so I should go to the apple first.\n",
+        );
+        s.push_str("Subtask: [Go to, apple]\n");
+        s.push_str(&format!("Model: {}\n", one_line(&go_to.name)));
+    }
+    s
+}
+
+/// The history as EMMOE writes it: each entry `({round}) {text}({success|fail}) `, all
+/// concatenated on one line, e.g. `(1) Go to, fridge(success) (2) Open, fridge(fail) `.
+///
+/// An empty history gives the empty string ([`render_instruction`] writes `None` instead).
+pub fn history_line(history: &[HistoryEntry]) -> String {
+    let mut line = String::new();
+    for entry in history {
+        let outcome = if entry.success { "success" } else { "fail" };
+        line.push_str(&format!(
+            "({}) {}({}) ",
+            entry.round,
+            one_line(&entry.text),
+            outcome
+        ));
+    }
+    line
+}
+
+/// Describes an observation on one line (without the `Observation: ` label): the room, then
+/// each view in the order front, left, back, right with its visible objects as given (nearest
+/// first), each with its open state and support, e.g.
+/// `You are in the kitchen. Front view: fridge (closed), apple (on table). Left view: nothing. …`.
+pub fn observation_line(observation: &Observation) -> String {
+    let mut line = match &observation.room {
+        Some(room) => format!("You are in the {}.", one_line(room)),
+        None => "You are not in any room.".to_string(),
+    };
+    for direction in crate::ViewDirection::ALL {
+        let objects: Vec<String> = observation
+            .views
+            .iter()
+            .find(|v| v.direction == direction)
+            .map(|view| {
+                view.objects
+                    .iter()
+                    .map(|object| {
+                        let mut notes = Vec::new();
+                        match object.state {
+                            Some(OpenState::Open) => notes.push("open".to_string()),
+                            Some(OpenState::Closed) => notes.push("closed".to_string()),
+                            None => {}
+                        }
+                        if let Some(support) = &object.support {
+                            let relation = match support.relation {
+                                Relation::On => "on",
+                                Relation::In => "in",
+                            };
+                            notes.push(format!("{relation} {}", one_line(&support.place)));
+                        }
+                        let name = one_line(&object.name);
+                        if notes.is_empty() {
+                            name
+                        } else {
+                            format!("{name} ({})", notes.join(", "))
+                        }
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        let listed = if objects.is_empty() {
+            "nothing".to_string()
+        } else {
+            objects.join(", ")
+        };
+        let name = direction.as_str();
+        let mut chars = name.chars();
+        let capitalised: String = chars
+            .next()
+            .map(|c| c.to_ascii_uppercase())
+            .into_iter()
+            .chain(chars)
+            .collect();
+        line.push_str(&format!(" {capitalised} view: {listed}."));
+    }
+    line
+}
+
+/// Renders the round instruction, one line each, every line ending in `\n`:
+/// `Task: …`, `Inventory: …` (`None` or the names joined by single spaces),
+/// `Historical Execution: …` (`None` when empty, else [`history_line`]), `Feedback: …`
+/// (`None` when absent or empty), `Observation: …` ([`observation_line`]) and
+/// [`INSTRUCTION_TAIL`]. Line breaks inside values are replaced by spaces.
+pub fn render_instruction(
+    task: &str,
+    inventory: &[String],
+    history: &[HistoryEntry],
+    feedback: Option<&str>,
+    observation: &Observation,
+) -> String {
+    let inventory = if inventory.is_empty() {
+        "None".to_string()
+    } else {
+        one_line(&inventory.join(" "))
+    };
+    let history = if history.is_empty() {
+        "None".to_string()
+    } else {
+        history_line(history)
+    };
+    let feedback = match feedback.map(str::trim) {
+        Some(f) if !f.is_empty() => one_line(f),
+        _ => "None".to_string(),
+    };
+    format!(
+        "Task: {}\nInventory: {inventory}\nHistorical Execution: {history}\nFeedback: {feedback}\n\
+         Observation: {}\n{INSTRUCTION_TAIL}\n",
+        one_line(task),
+        observation_line(observation),
+    )
+}
+
+/// A planner answer, parsed.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ParsedResponse {
+    /// The text after the `Analysis` label, trimmed; `None` when absent or empty.
+    pub analysis: Option<String>,
+    /// The action as written, trimmed (`go to`, `Pick`, `Jump`).
+    pub action_text: String,
+    /// The arguments as written: trimmed, quotes and backticks stripped.
+    pub args: Vec<String>,
+    /// The action, when `action_text` is one of the six (matched case-insensitively); `None`
+    /// means the host reports F1.
+    pub action: Option<Action>,
+    /// The first line after the `Model` label, trimmed of decoration; `None` when absent.
+    pub model: Option<String>,
+}
+
+impl ParsedResponse {
+    /// The subtask, when the action is one of the six.
+    pub fn subtask(&self) -> Option<Subtask> {
+        let action = self.action?;
+        if self.args.len() != action.arity() {
+            return None;
+        }
+        Some(Subtask {
+            action,
+            target: self.args.first().cloned(),
+            place: self.args.get(1).cloned(),
+        })
+    }
+
+    /// The subtask as written, without brackets: `action_text` and `args` joined by `", "`
+    /// (`go to, living room`). This is what the history shows.
+    pub fn inner_text(&self) -> String {
+        let mut text = self.action_text.clone();
+        for arg in &self.args {
+            text.push_str(", ");
+            text.push_str(arg);
+        }
+        text
+    }
+
+    /// The lower-cased action as written, the `{action}` of the feedback sentences.
+    pub fn action_lower(&self) -> String {
+        self.action_text.to_lowercase()
+    }
+}
+
+/// Why an answer could not be parsed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ResponseErrorKind {
+    /// No `Subtask` label anywhere in the text.
+    #[error("the answer has no `Subtask:` label")]
+    NoSubtaskLabel,
+    /// The text after the `Subtask` label has no `[`.
+    #[error(
+        "the `Subtask:` label is not followed by a subtask in brackets like `[Pick, apple]` (found `{0}`)"
+    )]
+    NoBrackets(String),
+    /// A `[` after the `Subtask` label is never closed.
+    #[error("the `[` after the `Subtask:` label is never closed by `]` (found `{0}`)")]
+    UnclosedBracket(String),
+    /// The brackets contain nothing.
+    #[error("the subtask brackets are empty")]
+    EmptyBrackets,
+    /// A known action with the wrong number of arguments.
+    #[error("`{action}` takes {expected} argument(s), found {found}")]
+    Arity {
+        /// The action.
+        action: Action,
+        /// Arguments the action takes.
+        expected: usize,
+        /// Arguments found.
+        found: usize,
+    },
+}
+
+/// A planner answer that could not be parsed, with the reason.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{kind}")]
+pub struct ResponseError {
+    /// Why it did not parse.
+    pub kind: ResponseErrorKind,
+    /// The lower-cased action as written, when one was found (inside the brackets, or before
+    /// the first comma of a bracket-less subtask when that is one of the six actions).
+    pub action_hint: Option<String>,
+}
+
+impl ResponseError {
+    fn new(kind: ResponseErrorKind, action_hint: Option<String>) -> Self {
+        ResponseError { kind, action_hint }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Label {
+    Analysis,
+    Subtask,
+    Model,
+}
+
+const LABELS: [(Label, &str); 3] = [
+    (Label::Analysis, "analysis"),
+    (Label::Subtask, "subtask"),
+    (Label::Model, "model"),
+];
+
+/// A label occurrence: `region_end` is where the preceding label's content ends (the label's
+/// line start, or the start of its inline decoration), `content` where its own content starts.
+#[derive(Debug, Clone, Copy)]
+struct Found {
+    label: Label,
+    region_end: usize,
+    content: usize,
+}
+
+/// Markdown decoration around a label: emphasis, code, quotes, horizontal space.
+fn is_decoration(c: char) -> bool {
+    matches!(c, '*' | '_' | '`' | '"' | '\'' | ' ' | '\t' | '\r')
+}
+
+/// What may precede a label on its line: decoration, headings, bullets, list numbers.
+fn is_line_prefix(c: char) -> bool {
+    is_decoration(c)
+        || matches!(c, '#' | '-' | '+' | '>' | '.' | ')' | '(' | '•' | '|')
+        || c.is_ascii_digit()
+}
+
+fn line_start(text: &str, at: usize) -> usize {
+    text[..at].rfind('\n').map_or(0, |k| k + 1)
+}
+
+fn line_end(text: &str, at: usize) -> usize {
+    text[at..].find('\n').map_or(text.len(), |k| at + k)
+}
+
+/// Where the content of a label found at `start..after` begins, if it is a label.
+fn label_content(text: &str, start: usize, after: usize) -> Option<usize> {
+    let skipped: usize = text[after..]
+        .chars()
+        .take_while(|&c| is_decoration(c))
+        .map(char::len_utf8)
+        .sum();
+    let pos = after + skipped;
+    match text[pos..].chars().next() {
+        Some(c @ (':' | '：')) => return Some(pos + c.len_utf8()),
+        Some(c) if c.is_alphanumeric() => return None,
+        _ => {}
+    }
+    // A label alone on its (decorated) line, like `### Subtask` or `**Model**`.
+    let end = line_end(text, pos);
+    let tail_ok = text[pos..end].chars().all(|c| is_decoration(c) || c == '#');
+    let prefix_ok = text[line_start(text, start)..start]
+        .chars()
+        .all(is_line_prefix);
+    (tail_ok && prefix_ok).then_some(end)
+}
+
+/// Where the content preceding a label found at `start` ends.
+fn region_end(text: &str, start: usize) -> usize {
+    let ls = line_start(text, start);
+    if text[ls..start].chars().all(is_line_prefix) {
+        return ls;
+    }
+    let back: usize = text[..start]
+        .chars()
+        .rev()
+        .take_while(|&c| is_decoration(c))
+        .map(char::len_utf8)
+        .sum();
+    start - back
+}
+
+fn find_labels(text: &str) -> Vec<Found> {
+    let bytes = text.as_bytes();
+    let mut found = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let matched = LABELS.iter().find(|(_, word)| {
+            bytes
+                .get(i..i + word.len())
+                .is_some_and(|b| b.eq_ignore_ascii_case(word.as_bytes()))
+        });
+        if let Some(&(label, word)) = matched {
+            // `i` is a char boundary: the byte there is an ASCII letter.
+            let prev_ok = text[..i]
+                .chars()
+                .next_back()
+                .is_none_or(|c| !c.is_alphanumeric());
+            if prev_ok && let Some(content) = label_content(text, i, i + word.len()) {
+                found.push(Found {
+                    label,
+                    region_end: region_end(text, i),
+                    content,
+                });
+                i = content;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    found
+}
+
+fn is_fence(line: &str) -> bool {
+    line.trim_start().starts_with("```")
+}
+
+fn trim_decoration(text: &str) -> &str {
+    text.trim_matches(|c: char| is_decoration(c) || c.is_whitespace())
+}
+
+fn clean_analysis(region: &str) -> Option<String> {
+    let lines: Vec<&str> = region.lines().filter(|l| !is_fence(l)).collect();
+    let text = trim_decoration(&lines.join("\n")).to_string();
+    (!text.is_empty()).then_some(text)
+}
+
+fn clean_model(region: &str) -> Option<String> {
+    region
+        .lines()
+        .filter(|l| !is_fence(l))
+        .map(|l| {
+            l.trim_matches(|c: char| {
+                is_decoration(c)
+                    || c.is_whitespace()
+                    || matches!(c, '.' | ',' | '<' | '>' | '[' | ']')
+            })
+        })
+        .find(|l| !l.is_empty())
+        .map(str::to_string)
+}
+
+fn first_line(text: &str) -> String {
+    text.lines()
+        .map(trim_decoration)
+        .find(|l| !l.is_empty() && !l.starts_with("```"))
+        .unwrap_or("")
+        .to_string()
+}
+
+/// Parses a planner answer (see the [module documentation](self)).
+///
+/// Takes the first `Subtask` label that is followed by a bracket (or, when none is, the first
+/// `Subtask` label, to report the error) and the first bracket pair after it (when brackets nest, the
+/// innermost one); the parts are split with [`Subtask::split_parts`] and the action matched with
+/// [`Action::parse`]. `Analysis` and `Model` are optional: the first of each is used.
+pub fn parse_response(text: &str) -> Result<ParsedResponse, ResponseError> {
+    let text = text.replace("\r\n", "\n");
+    let labels = find_labels(&text);
+    let region = |k: usize| -> &str {
+        let start = labels[k].content;
+        let end = labels
+            .get(k + 1)
+            .map_or(text.len(), |next| next.region_end)
+            .max(start);
+        &text[start..end]
+    };
+    let first = |label: Label| labels.iter().position(|f| f.label == label);
+
+    // The first `Subtask` label followed by brackets (prose like "the next subtask: open it"
+    // may come earlier), else the first one, to report what is wrong with it.
+    let subtask_at = labels
+        .iter()
+        .enumerate()
+        .position(|(k, f)| f.label == Label::Subtask && region(k).contains('['))
+        .or_else(|| first(Label::Subtask))
+        .ok_or_else(|| ResponseError::new(ResponseErrorKind::NoSubtaskLabel, None))?;
+    let subtask = region(subtask_at);
+
+    let Some(open) = subtask.find('[') else {
+        let found = first_line(subtask);
+        let hint = found
+            .split(',')
+            .next()
+            .map(str::trim)
+            .filter(|a| Action::parse(a).is_some())
+            .map(str::to_lowercase);
+        return Err(ResponseError::new(
+            ResponseErrorKind::NoBrackets(found),
+            hint,
+        ));
+    };
+    let Some(close) = subtask[open..].find(']').map(|k| open + k) else {
+        let found = first_line(&subtask[open..]);
+        let hint = Subtask::split_parts(&subtask[open + 1..])
+            .first()
+            .map(|a| a.to_lowercase());
+        return Err(ResponseError::new(
+            ResponseErrorKind::UnclosedBracket(found),
+            hint,
+        ));
+    };
+    let inner_start = subtask[..close].rfind('[').map_or(open + 1, |k| k + 1);
+    let parts: Vec<String> = Subtask::split_parts(&subtask[inner_start..close])
+        .into_iter()
+        .map(|p| {
+            p.trim_matches(|c: char| c == '*' || c.is_whitespace())
+                .to_string()
+        })
+        .filter(|p| !p.is_empty())
+        .collect();
+    let Some((action_text, args)) = parts.split_first() else {
+        return Err(ResponseError::new(ResponseErrorKind::EmptyBrackets, None));
+    };
+    let action = Action::parse(action_text);
+    if let Some(action) = action
+        && args.len() != action.arity()
+    {
+        return Err(ResponseError::new(
+            ResponseErrorKind::Arity {
+                action,
+                expected: action.arity(),
+                found: args.len(),
+            },
+            Some(action_text.to_lowercase()),
+        ));
+    }
+
+    Ok(ParsedResponse {
+        analysis: first(Label::Analysis).and_then(|k| clean_analysis(region(k))),
+        action_text: action_text.clone(),
+        args: args.to_vec(),
+        action,
+        model: first(Label::Model).and_then(|k| clean_model(region(k))),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{SeenObject, Support, View, ViewDirection};
+
+    fn ok(text: &str) -> ParsedResponse {
+        match parse_response(text) {
+            Ok(parsed) => parsed,
+            Err(e) => panic!("failed to parse {text:?}: {e}"),
+        }
+    }
+
+    fn err(text: &str) -> ResponseError {
+        match parse_response(text) {
+            Ok(parsed) => panic!("unexpectedly parsed {text:?}: {parsed:?}"),
+            Err(e) => e,
+        }
+    }
+
+    fn args(list: &[&str]) -> Vec<String> {
+        list.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn plain_three_lines() {
+        let p = ok("Analysis: I need the fridge.\nSubtask: [Go to, fridge]\nModel: NoMaD");
+        assert_eq!(p.analysis.as_deref(), Some("I need the fridge."));
+        assert_eq!(p.action_text, "Go to");
+        assert_eq!(p.args, args(&["fridge"]));
+        assert_eq!(p.action, Some(Action::GoTo));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "fridge")));
+        assert_eq!(p.inner_text(), "Go to, fridge");
+    }
+
+    #[test]
+    fn bold_markdown_labels_with_prose_around() {
+        let text = "Sure! Here is my plan.\n\n**Analysis:** The apple is on the table and my hand is \
+                    empty.\n\n**Subtask:** [Pick, apple]\n\n**Model:** RT-1-X\n\nLet me know if you \
+                    need anything else.";
+        let p = ok(text);
+        assert_eq!(
+            p.analysis.as_deref(),
+            Some("The apple is on the table and my hand is empty.")
+        );
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::Pick, "apple")));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    #[test]
+    fn bold_label_including_colon() {
+        let p = ok("**Analysis**: go.\n**Subtask**: [Open, fridge]\n**Model**: `RT-1-X`");
+        assert_eq!(p.analysis.as_deref(), Some("go."));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::Open, "fridge")));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    #[test]
+    fn heading_labels_with_content_on_next_line() {
+        let text = "### Analysis\nThe drawer is closed.\nIt must be opened.\n\n### Subtask\n\
+                    [Open, kitchen_drawer]\n\n### Model\nRT-1-X\n";
+        let p = ok(text);
+        assert_eq!(
+            p.analysis.as_deref(),
+            Some("The drawer is closed.\nIt must be opened.")
+        );
+        assert_eq!(
+            p.subtask(),
+            Some(Subtask::new(Action::Open, "kitchen_drawer"))
+        );
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    #[test]
+    fn bullets_and_numbered_lists() {
+        let p = ok("- Analysis: a\n- Subtask: [Close, fridge]\n- Model: RT-1-X");
+        assert_eq!(p.analysis.as_deref(), Some("a"));
+        assert_eq!(p.action, Some(Action::Close));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+        let p = ok("1. **Analysis**: b\n2. **Subtask**: [Close, fridge]\n3. **Model**: RT-1-X");
+        assert_eq!(p.analysis.as_deref(), Some("b"));
+        assert_eq!(p.args, args(&["fridge"]));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    #[test]
+    fn code_fence_and_backticks() {
+        let text = "```\nAnalysis: fence\nSubtask: `[Go to, sofa]`\nModel: NoMaD\n```\n";
+        let p = ok(text);
+        assert_eq!(p.analysis.as_deref(), Some("fence"));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "sofa")));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+        let p = ok("```text\nSubtask:\n[Pick, `cup`]\nModel:\n```\nRT-1-X\n```");
+        assert_eq!(p.args, args(&["cup"]));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    #[test]
+    fn lower_case_labels_and_actions() {
+        let p = ok("analysis: x\nsubtask: [go to, fridge]\nmodel: nomad");
+        assert_eq!(p.action, Some(Action::GoTo));
+        assert_eq!(p.action_text, "go to");
+        assert_eq!(p.inner_text(), "go to, fridge");
+        assert_eq!(p.model.as_deref(), Some("nomad"));
+        let p = ok("SUBTASK: [PICK, Apple]");
+        assert_eq!(p.action, Some(Action::Pick));
+        assert_eq!(p.args, args(&["Apple"]));
+    }
+
+    #[test]
+    fn labels_on_one_line() {
+        let p = ok("Analysis: go there. Subtask: [Go to, fridge] Model: NoMaD");
+        assert_eq!(p.analysis.as_deref(), Some("go there."));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "fridge")));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+        let p = ok("Analysis: hmm **Subtask:** [End] **Model:** NoMaD");
+        assert_eq!(p.analysis.as_deref(), Some("hmm"));
+        assert_eq!(p.action, Some(Action::End));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+    }
+
+    #[test]
+    fn missing_analysis_and_model_are_allowed() {
+        let p = ok("Subtask: [Go to, fridge]\nModel: NoMaD");
+        assert_eq!(p.analysis, None);
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+        let p = ok("Subtask: [Go to, fridge]");
+        assert_eq!(p.model, None);
+        let p = ok("Analysis:\nSubtask: [Go to, fridge]\nModel:");
+        assert_eq!(p.analysis, None);
+        assert_eq!(p.model, None);
+    }
+
+    #[test]
+    fn put_with_two_arguments() {
+        let p = ok("Analysis: place it\nSubtask: [Put, apple, kitchen_table]\nModel: RT-1-X");
+        assert_eq!(p.subtask(), Some(Subtask::put("apple", "kitchen_table")));
+        assert_eq!(p.inner_text(), "Put, apple, kitchen_table");
+        let p = ok("Subtask: [put, \"apple\", 'fridge']");
+        assert_eq!(p.args, args(&["apple", "fridge"]));
+        assert_eq!(p.subtask(), Some(Subtask::put("apple", "fridge")));
+    }
+
+    #[test]
+    fn end_in_any_case() {
+        for text in [
+            "Subtask: [End]",
+            "Subtask: [end]",
+            "subtask: [ END ]",
+            "Subtask: [End, ]",
+        ] {
+            let p = ok(text);
+            assert_eq!(p.action, Some(Action::End), "{text}");
+            assert!(p.args.is_empty());
+            assert_eq!(p.subtask(), Some(Subtask::end()));
+        }
+        assert_eq!(ok("Subtask: [end]").inner_text(), "end");
+    }
+
+    #[test]
+    fn spaces_inside_names_are_kept() {
+        let p = ok("Subtask: [Go to, living room]\nModel: NoMaD");
+        assert_eq!(p.args, args(&["living room"]));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "living room")));
+        let p = ok("Subtask: [Put,  red apple ,  kitchen counter top ]");
+        assert_eq!(p.args, args(&["red apple", "kitchen counter top"]));
+    }
+
+    #[test]
+    fn crlf_line_endings() {
+        let p = ok("Analysis: a\r\nSubtask: [Open, fridge]\r\nModel: RT-1-X\r\n");
+        assert_eq!(p.analysis.as_deref(), Some("a"));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::Open, "fridge")));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+        let p = ok("### Subtask\r\n[End]\r\n### Model\r\nNoMaD\r\n");
+        assert_eq!(p.action, Some(Action::End));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+    }
+
+    #[test]
+    fn first_subtask_label_wins() {
+        let p = ok("Subtask: [Go to, fridge]\nModel: NoMaD\nSubtask: [Pick, apple]\nModel: RT-1-X");
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "fridge")));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+    }
+
+    #[test]
+    fn prose_subtask_label_before_the_real_one() {
+        let p = ok(
+            "Analysis: The fridge is closed.\nThe next subtask: open the fridge.\n\
+                    Subtask: [Open, fridge]\nModel: RT-1-X",
+        );
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::Open, "fridge")));
+        assert_eq!(
+            p.analysis.as_deref(),
+            Some("The fridge is closed.\nThe next")
+        );
+    }
+
+    #[test]
+    fn more_decorations() {
+        for text in [
+            "**Subtask:** `[Go to, fridge]`",
+            "Subtask: **[Go to, fridge]**",
+            "> **Subtask**: [Go to, fridge]",
+            "* Subtask - ignored\nSubtask : [Go to, fridge]",
+            "__Subtask__: [Go to, fridge]",
+            "Subtask:\n\n```\n[Go to, fridge]\n```",
+            "**Subtask**\n[Go to, fridge]",
+            "Subtask: [Go to,\n fridge]",
+            "Subtask: [**Go to**, fridge]",
+        ] {
+            let p = ok(text);
+            assert_eq!(
+                p.subtask(),
+                Some(Subtask::new(Action::GoTo, "fridge")),
+                "{text:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn unknown_action_parses_without_action() {
+        let p = ok("Analysis: jump!\nSubtask: [Jump, table]\nModel: NoMaD");
+        assert_eq!(p.action, None);
+        assert_eq!(p.action_text, "Jump");
+        assert_eq!(p.action_lower(), "jump");
+        assert_eq!(p.args, args(&["table"]));
+        assert_eq!(p.subtask(), None);
+        assert_eq!(p.inner_text(), "Jump, table");
+        let p = ok("Subtask: [Pick up, apple]");
+        assert_eq!(p.action, None);
+        assert_eq!(p.action_lower(), "pick up");
+    }
+
+    #[test]
+    fn words_containing_labels_are_not_labels() {
+        let p = ok(
+            "Analysis: my submodel says the subtasks are easy.\nSubtask: [Pick, apple]\n\
+                    Model: RT-1-X",
+        );
+        assert_eq!(
+            p.analysis.as_deref(),
+            Some("my submodel says the subtasks are easy.")
+        );
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+        // A prose line ending with a label word is not a heading.
+        let p = ok("Here is my analysis\nSubtask: [Pick, apple]");
+        assert_eq!(p.analysis, None);
+    }
+
+    #[test]
+    fn json_like_answer() {
+        let p = ok(r#"{"analysis": "near", "subtask": "[Pick, apple]", "model": "RT-1-X"}"#);
+        assert!(p.analysis.as_deref().is_some_and(|a| a.starts_with("near")));
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::Pick, "apple")));
+        assert!(p.model.is_some_and(|m| m.starts_with("RT-1-X")));
+    }
+
+    #[test]
+    fn nested_brackets_use_the_innermost_pair() {
+        let p = ok("Subtask: [[Go to, fridge]]");
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "fridge")));
+    }
+
+    #[test]
+    fn model_decoration_is_trimmed() {
+        assert_eq!(
+            ok("Subtask: [End]\nModel: **NoMaD**.").model.as_deref(),
+            Some("NoMaD")
+        );
+        assert_eq!(
+            ok("Subtask: [End]\nModel: <NoMaD>").model.as_deref(),
+            Some("NoMaD")
+        );
+        assert_eq!(
+            ok("Subtask: [End]\nModel: [NoMaD]").model.as_deref(),
+            Some("NoMaD")
+        );
+    }
+
+    #[test]
+    fn full_width_colon_is_accepted() {
+        assert_eq!(ok("Subtask： [End]").action, Some(Action::End));
+    }
+
+    #[test]
+    fn failures_say_why() {
+        let e = err("I think we should go to the fridge.");
+        assert_eq!(e.kind, ResponseErrorKind::NoSubtaskLabel);
+        assert_eq!(e.action_hint, None);
+        assert_eq!(err("").kind, ResponseErrorKind::NoSubtaskLabel);
+        assert_eq!(
+            err("[Go to, fridge]").kind,
+            ResponseErrorKind::NoSubtaskLabel
+        );
+
+        let e = err("Analysis: x\nSubtask: Go to, fridge\nModel: NoMaD");
+        assert_eq!(
+            e.kind,
+            ResponseErrorKind::NoBrackets("Go to, fridge".into())
+        );
+        assert_eq!(e.action_hint.as_deref(), Some("go to"));
+        let e = err("Subtask: walk over there");
+        assert!(matches!(e.kind, ResponseErrorKind::NoBrackets(_)));
+        assert_eq!(e.action_hint, None);
+
+        let e = err("Subtask: [Pick, apple\nModel: RT-1-X");
+        assert_eq!(
+            e.kind,
+            ResponseErrorKind::UnclosedBracket("[Pick, apple".into())
+        );
+        assert_eq!(e.action_hint.as_deref(), Some("pick"));
+
+        let e = err("Subtask: []\nModel: NoMaD");
+        assert_eq!(e.kind, ResponseErrorKind::EmptyBrackets);
+        assert_eq!(err("Subtask: [ , ]").kind, ResponseErrorKind::EmptyBrackets);
+
+        let e = err("Subtask: [Put, apple]\nModel: RT-1-X");
+        assert_eq!(
+            e.kind,
+            ResponseErrorKind::Arity {
+                action: Action::Put,
+                expected: 2,
+                found: 1
+            }
+        );
+        assert_eq!(e.action_hint.as_deref(), Some("put"));
+        assert_eq!(e.to_string(), "`Put` takes 2 argument(s), found 1");
+
+        let e = err("Subtask: [GO TO]");
+        assert_eq!(e.action_hint.as_deref(), Some("go to"));
+        assert!(matches!(
+            e.kind,
+            ResponseErrorKind::Arity {
+                expected: 1,
+                found: 0,
+                ..
+            }
+        ));
+        assert!(matches!(
+            err("Subtask: [End, now]").kind,
+            ResponseErrorKind::Arity { found: 1, .. }
+        ));
+    }
+
+    #[test]
+    fn formatted_response_round_trips() {
+        let subtask = Subtask::put("apple", "kitchen table");
+        let response = crate::PlanResponse::format("because", &subtask, "RT-1-X");
+        let p = ok(&response.text);
+        assert_eq!(p.analysis.as_deref(), Some("because"));
+        assert_eq!(p.subtask(), Some(subtask));
+        assert_eq!(p.model.as_deref(), Some("RT-1-X"));
+    }
+
+    fn entry(round: u32, text: &str, success: bool) -> HistoryEntry {
+        HistoryEntry {
+            round,
+            text: text.to_string(),
+            subtask: Subtask::parse_bracket(&format!("[{text}]")).ok(),
+            success,
+        }
+    }
+
+    fn seen(name: &str, state: Option<OpenState>, support: Option<(Relation, &str)>) -> SeenObject {
+        SeenObject {
+            name: name.to_string(),
+            category: name.to_string(),
+            state,
+            support: support.map(|(relation, place)| Support {
+                relation,
+                place: place.to_string(),
+            }),
+            distance: 1.0,
+        }
+    }
+
+    #[test]
+    fn history_line_matches_emmoe() {
+        let history = [
+            entry(1, "Go to, fridge", true),
+            entry(2, "Open, fridge", false),
+        ];
+        assert_eq!(
+            history_line(&history),
+            "(1) Go to, fridge(success) (2) Open, fridge(fail) "
+        );
+        assert_eq!(history_line(&[]), "");
+    }
+
+    #[test]
+    fn render_instruction_exact() {
+        let history = [
+            entry(1, "Go to, fridge", true),
+            entry(2, "Open, fridge", false),
+        ];
+        let observation = Observation {
+            room: Some("kitchen".into()),
+            views: vec![
+                View {
+                    direction: ViewDirection::Front,
+                    objects: vec![
+                        seen("fridge", Some(OpenState::Closed), None),
+                        seen("apple", None, Some((Relation::On, "kitchen_table"))),
+                    ],
+                },
+                View {
+                    direction: ViewDirection::Left,
+                    objects: vec![],
+                },
+                View {
+                    direction: ViewDirection::Back,
+                    objects: vec![seen(
+                        "kitchen_drawer",
+                        Some(OpenState::Open),
+                        Some((Relation::In, "counter")),
+                    )],
+                },
+                View {
+                    direction: ViewDirection::Right,
+                    objects: vec![seen("sofa", None, None)],
+                },
+            ],
+            inventory: vec!["cup".into()],
+        };
+        let text = render_instruction(
+            "Put the apple in the fridge",
+            &["cup".to_string(), "spoon".to_string()],
+            &history,
+            Some("Unable to open, the hand is full"),
+            &observation,
+        );
+        let expected = "Task: Put the apple in the fridge\n\
+                        Inventory: cup spoon\n\
+                        Historical Execution: (1) Go to, fridge(success) (2) Open, fridge(fail) \n\
+                        Feedback: Unable to open, the hand is full\n\
+                        Observation: You are in the kitchen. Front view: fridge (closed), apple (on \
+                        kitchen_table). Left view: nothing. Back view: kitchen_drawer (open, in \
+                        counter). Right view: sofa.\n\
+                        Now based on the instruction above, please output Analysis, Subtask and \
+                        Model in the mentioned format.\n";
+        assert_eq!(text, expected);
+    }
+
+    #[test]
+    fn render_instruction_first_round() {
+        let observation = Observation {
+            room: None,
+            views: vec![],
+            inventory: vec![],
+        };
+        let text = render_instruction("Task\nwith break", &[], &[], None, &observation);
+        assert_eq!(
+            text,
+            "Task: Task with break\nInventory: None\nHistorical Execution: None\nFeedback: None\n\
+             Observation: You are not in any room. Front view: nothing. Left view: nothing. Back \
+             view: nothing. Right view: nothing.\n\
+             Now based on the instruction above, please output Analysis, Subtask and Model in the \
+             mentioned format.\n"
+        );
+        assert!(text.ends_with(&format!("{INSTRUCTION_TAIL}\n")));
+        assert_eq!(text.lines().count(), 6);
+        assert_eq!(
+            render_instruction("t", &[], &[], Some("  "), &observation)
+                .lines()
+                .nth(3),
+            Some("Feedback: None")
+        );
+    }
+
+    #[test]
+    fn system_prompt_lists_everything() {
+        let models = [
+            ModelInfo {
+                name: "NoMaD".into(),
+                actions: vec![Action::GoTo],
+            },
+            ModelInfo {
+                name: "RT-1-X".into(),
+                actions: vec![Action::Pick, Action::Put, Action::Open, Action::Close],
+            },
+        ];
+        let prompt = system_prompt(&models);
+        for needle in [
+            "Task:",
+            "Inventory:",
+            "Historical Execution:",
+            "Feedback:",
+            "Observation:",
+            "one-hand",
+            "Action list: Go to, Pick, Put, Open, Close, End",
+            "Subtask: [Action, target]",
+            "[Put, object, place]",
+            "[End]",
+            "Model: <one model name from the model list>",
+            "- NoMaD: Go to\n",
+            "- RT-1-X: Pick, Put, Open, Close\n",
+            "Model: NoMaD\n",
+        ] {
+            assert!(prompt.contains(needle), "missing {needle:?} in\n{prompt}");
+        }
+        assert_eq!(prompt, system_prompt(&models));
+        let bare = system_prompt(&[]);
+        assert!(bare.contains("(no models offered)"));
+        assert!(!bare.contains("Example:"));
+        // The example in the prompt parses.
+        let example = &prompt[prompt.find("Example:").map_or(0, |k| k + 8)..];
+        let p = ok(example);
+        assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "apple")));
+        assert_eq!(p.model.as_deref(), Some("NoMaD"));
+    }
+}
