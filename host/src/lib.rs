@@ -3,6 +3,15 @@
 //! Runs high-level planners and low-level skills in the EMMOE loop against rapier3d scenes and
 //! scores the result. See `ARCHITECTURE.md` in the repository for the flow of one trial.
 
+pub mod cli;
+pub mod experiment;
+pub mod goals;
+pub mod ground;
+pub mod observe;
+pub mod pipeline;
+pub mod plugins;
 pub mod scene;
 pub mod source;
+pub mod task;
+pub mod trial;
 pub mod world;

@@ -1,1 +1,126 @@
-//! placeholder
+//! Shared helpers of the end-to-end tests: bundled tasks, skill sets, and trials driven by a
+//! scripted planner.
+
+use homie::plugins::SkillSet;
+use homie::task::{self, Task};
+use homie::trial::{JournalLine, RoundRecord, TrialOutput, TrialSettings, TrialSpec, run_trial};
+use homie_planners::ScriptedPlanner;
+use homie_plugin_api::{Action, RobotSpec, Skill};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The bundled apartment tasks.
+pub fn bundled_tasks() -> Vec<Arc<Task>> {
+    task::load(&root().join("scenes/tasks/apartment.toml"))
+        .expect("bundled tasks are valid")
+        .into_iter()
+        .map(Arc::new)
+        .collect()
+}
+
+/// One bundled task by id.
+pub fn bundled_task(id: &str) -> Arc<Task> {
+    bundled_tasks()
+        .into_iter()
+        .find(|t| t.id == id)
+        .expect("task exists")
+}
+
+/// The default bindings: each action to its built-in skill.
+pub fn default_bindings() -> BTreeMap<Action, String> {
+    BTreeMap::from([
+        (Action::GoTo, "navigate".to_string()),
+        (Action::Pick, "pick".to_string()),
+        (Action::Put, "put".to_string()),
+        (Action::Open, "open".to_string()),
+        (Action::Close, "close".to_string()),
+    ])
+}
+
+/// The built-in skills bound as by default.
+pub fn builtin_skills() -> SkillSet {
+    SkillSet::builtin(&default_bindings()).expect("built-in skills load")
+}
+
+/// The built-in skills with `replacement` bound to `action` instead.
+pub fn skills_with(action: Action, replacement: Box<dyn Skill>) -> SkillSet {
+    let name = replacement.info().name;
+    let mut skills: Vec<Box<dyn Skill>> = homie_skills::builtin_skills()
+        .into_iter()
+        .filter(|s| !s.info().actions.contains(&action))
+        .collect();
+    skills.push(replacement);
+    let mut bindings = default_bindings();
+    bindings.insert(action, name);
+    SkillSet::new(skills, &bindings).expect("skill set")
+}
+
+/// Settings without start jitter, for exact scripted scenarios.
+pub fn exact_settings() -> TrialSettings {
+    TrialSettings {
+        start_jitter: 0.0,
+        start_yaw_jitter: 0.0,
+        ..TrialSettings::default()
+    }
+}
+
+/// A scripted answer for a subtask written in bracket notation.
+pub fn answer(subtask: &str) -> String {
+    format!(
+        "Analysis: scripted.\nSubtask: {subtask}\nModel: {}",
+        model_for(subtask)
+    )
+}
+
+fn model_for(subtask: &str) -> &'static str {
+    let lower = subtask.to_lowercase();
+    if lower.contains("go to") {
+        "navigate"
+    } else if lower.contains("pick") {
+        "pick"
+    } else if lower.contains("put") {
+        "put"
+    } else if lower.contains("open") {
+        "open"
+    } else if lower.contains("close") {
+        "close"
+    } else {
+        "navigate"
+    }
+}
+
+/// Runs one trial of `task` with a scripted planner answering `answers` in order.
+pub fn run_scripted(
+    task: &Arc<Task>,
+    answers: Vec<String>,
+    skills: &mut SkillSet,
+    settings: TrialSettings,
+) -> TrialOutput {
+    let mut planner = ScriptedPlanner::new(answers);
+    let spec = TrialSpec {
+        task: Arc::clone(task),
+        trial: 0,
+        seed: 1,
+        robot: RobotSpec::default(),
+        settings,
+    };
+    run_trial(&spec, &mut planner, skills)
+}
+
+/// The round records of a journal.
+pub fn rounds(output: &TrialOutput) -> Vec<&RoundRecord> {
+    output
+        .journal
+        .iter()
+        .filter_map(|line| match line {
+            JournalLine::Round(r) => Some(r.as_ref()),
+            _ => None,
+        })
+        .collect()
+}

@@ -1,0 +1,117 @@
+//! The `homie` command line.
+
+use crate::experiment::{Experiment, ExperimentError, TrialReport};
+use clap::{Parser, Subcommand};
+use homie_metrics::{TrialScore, render_table};
+use std::path::PathBuf;
+
+/// homie: an EMMOE-style benchmark host for embodied mobile manipulation.
+#[derive(Debug, Parser)]
+#[command(name = "homie", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an experiment and print its metrics.
+    Run {
+        /// The experiment configuration.
+        #[arg(default_value = "config.toml")]
+        config: PathBuf,
+        /// Run directory (default: `<experiment.output>/<experiment.name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not draw a progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+/// How a command failed: bad input (exit status 2) or a failure while running (exit status 1).
+#[derive(Debug, thiserror::Error)]
+pub enum CliError {
+    /// A configuration, scene or task file is invalid.
+    #[error("{0}")]
+    Input(String),
+    /// Running failed.
+    #[error("{0}")]
+    Run(String),
+}
+
+impl CliError {
+    /// The process exit status.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Run(_) => 1,
+        }
+    }
+}
+
+impl From<ExperimentError> for CliError {
+    fn from(error: ExperimentError) -> Self {
+        match error {
+            ExperimentError::Source(_)
+            | ExperimentError::Plugin(_)
+            | ExperimentError::NoTasks(_) => CliError::Input(error.to_string()),
+            ExperimentError::Io { .. } => CliError::Run(error.to_string()),
+        }
+    }
+}
+
+/// One line per trial.
+pub fn trial_line(report: &TrialReport) -> String {
+    let record = &report.record;
+    let score = TrialScore::of(record);
+    let goal = match record.goal_satisfied {
+        Some(true) => "goal met",
+        Some(false) => "goal not met",
+        None => "no goal",
+    };
+    let outcome = if let Some(reason) = &record.aborted {
+        format!("aborted ({reason})")
+    } else if score.success {
+        "success".to_string()
+    } else {
+        "fail".to_string()
+    };
+    format!(
+        "{:<10} trial {}  {:<8} TP {:.2}  rounds {:>2}  {}  {:.1} s",
+        record.task_id,
+        record.trial + 1,
+        outcome,
+        score.task_progress,
+        record.rounds_used,
+        goal,
+        report.seconds
+    )
+}
+
+/// Runs the command line; returns the text to print on success.
+pub fn run(cli: Cli) -> Result<String, CliError> {
+    match cli.command {
+        Command::Run { config, out, quiet } => {
+            let experiment = Experiment::load(&config)?;
+            let directory = out.unwrap_or_else(|| experiment.default_directory());
+            let summary = experiment.run(&directory, !quiet, |report, bar| {
+                let line = trial_line(report);
+                if bar.is_hidden() {
+                    println!("{line}");
+                } else {
+                    bar.println(line);
+                }
+            })?;
+            Ok(format!(
+                "\n{}\nrun directory: {}  ({} trials in {:.1} s)\n",
+                render_table(&summary.metrics),
+                summary.directory.display(),
+                summary.trials.len(),
+                summary.seconds
+            ))
+        }
+    }
+}

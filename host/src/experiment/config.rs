@@ -1,0 +1,359 @@
+//! The experiment configuration file (`config.toml`): which tasks, how many trials, which planner
+//! and skills, and the loop's limits. Relative paths are resolved against the file's directory.
+
+use crate::source::{Source, SourceError};
+use crate::trial::TrialSettings;
+use homie_plugin_api::{Action, CONTROL_HZ};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConfigFile {
+    /// `[experiment]`.
+    pub experiment: ExperimentSection,
+    /// `[planner]`.
+    pub planner: PlannerSection,
+    /// `[skills]`: action → skill name.
+    #[serde(default)]
+    pub skills: SkillsSection,
+    /// `[limits]`.
+    #[serde(default)]
+    pub limits: LimitsSection,
+}
+
+/// `[experiment]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExperimentSection {
+    /// Name of the experiment (the run directory's name).
+    pub name: String,
+    /// Task files or directories of task files.
+    pub tasks: Vec<String>,
+    /// Trials per task (EMMOE: 3).
+    #[serde(default = "default_trials")]
+    pub trials: Spanned<u32>,
+    /// Seed of every random choice.
+    #[serde(default)]
+    pub seed: u64,
+    /// Directory run directories are written under.
+    #[serde(default = "default_output")]
+    pub output: String,
+    /// Only run tasks whose id is listed (default: all).
+    #[serde(default)]
+    pub only: Vec<String>,
+}
+
+fn default_trials() -> Spanned<u32> {
+    Spanned::new(0..0, 3)
+}
+
+fn default_output() -> String {
+    "runs".to_string()
+}
+
+/// `[planner]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlannerSection {
+    /// Built-in planner name (`oracle`, `scripted`).
+    pub name: Spanned<String>,
+    /// Options passed to the planner (paths are resolved against the config file).
+    #[serde(default)]
+    pub options: BTreeMap<String, String>,
+}
+
+/// `[skills]`: the skill bound to each action.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkillsSection {
+    /// Skill for Go to.
+    #[serde(default = "navigate")]
+    pub go_to: String,
+    /// Skill for Pick.
+    #[serde(default = "pick")]
+    pub pick: String,
+    /// Skill for Put.
+    #[serde(default = "put")]
+    pub put: String,
+    /// Skill for Open.
+    #[serde(default = "open")]
+    pub open: String,
+    /// Skill for Close.
+    #[serde(default = "close")]
+    pub close: String,
+}
+
+fn navigate() -> String {
+    "navigate".into()
+}
+fn pick() -> String {
+    "pick".into()
+}
+fn put() -> String {
+    "put".into()
+}
+fn open() -> String {
+    "open".into()
+}
+fn close() -> String {
+    "close".into()
+}
+
+impl Default for SkillsSection {
+    fn default() -> Self {
+        SkillsSection {
+            go_to: navigate(),
+            pick: pick(),
+            put: put(),
+            open: open(),
+            close: close(),
+        }
+    }
+}
+
+impl SkillsSection {
+    /// The bindings as a map.
+    pub fn bindings(&self) -> BTreeMap<Action, String> {
+        BTreeMap::from([
+            (Action::GoTo, self.go_to.clone()),
+            (Action::Pick, self.pick.clone()),
+            (Action::Put, self.put.clone()),
+            (Action::Open, self.open.clone()),
+            (Action::Close, self.close.clone()),
+        ])
+    }
+}
+
+/// `[limits]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsSection {
+    /// Most rounds per trial.
+    #[serde(default = "default_rounds")]
+    pub max_rounds: Spanned<u32>,
+    /// Unparseable answers allowed in one round before a forced End.
+    #[serde(default = "default_format_failures")]
+    pub max_format_failures: u32,
+    /// Attempts for go to, pick, open, close.
+    #[serde(default = "default_attempts")]
+    pub attempts: u32,
+    /// Attempts for put.
+    #[serde(default = "default_put_attempts")]
+    pub put_attempts: u32,
+    /// Time budget of one navigation attempt, simulated seconds.
+    #[serde(default = "default_navigation_seconds")]
+    pub navigation_seconds: Spanned<f64>,
+    /// Time budget of one manipulation attempt, simulated seconds.
+    #[serde(default = "default_manipulation_seconds")]
+    pub manipulation_seconds: Spanned<f64>,
+    /// D1 distance, m.
+    #[serde(default = "default_far")]
+    pub far: f64,
+    /// D2 distance, m.
+    #[serde(default = "default_near")]
+    pub near: f64,
+    /// Random offset of the robot's start position, m (0 for none).
+    #[serde(default = "default_jitter")]
+    pub start_jitter: f64,
+}
+
+fn default_rounds() -> Spanned<u32> {
+    Spanned::new(0..0, 20)
+}
+fn default_format_failures() -> u32 {
+    5
+}
+fn default_attempts() -> u32 {
+    3
+}
+fn default_put_attempts() -> u32 {
+    1
+}
+fn default_navigation_seconds() -> Spanned<f64> {
+    Spanned::new(0..0, 60.0)
+}
+fn default_manipulation_seconds() -> Spanned<f64> {
+    Spanned::new(0..0, 30.0)
+}
+fn default_far() -> f64 {
+    2.0
+}
+fn default_near() -> f64 {
+    0.1
+}
+fn default_jitter() -> f64 {
+    0.2
+}
+
+impl Default for LimitsSection {
+    fn default() -> Self {
+        LimitsSection {
+            max_rounds: default_rounds(),
+            max_format_failures: default_format_failures(),
+            attempts: default_attempts(),
+            put_attempts: default_put_attempts(),
+            navigation_seconds: default_navigation_seconds(),
+            manipulation_seconds: default_manipulation_seconds(),
+            far: default_far(),
+            near: default_near(),
+            start_jitter: default_jitter(),
+        }
+    }
+}
+
+/// A validated configuration.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The file as read (for the resolved copy written into the run directory).
+    pub file: ConfigFile,
+    /// Where it was read from.
+    pub path: PathBuf,
+    /// Task paths, resolved.
+    pub task_paths: Vec<PathBuf>,
+    /// Output directory, resolved.
+    pub output: PathBuf,
+    /// Loop settings derived from `[limits]`.
+    pub settings: TrialSettings,
+}
+
+/// Reads and validates a configuration file.
+pub fn load(path: &Path) -> Result<Config, SourceError> {
+    let source = Source::read(path)?;
+    let file: ConfigFile = source.parse()?;
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    let trials = *file.experiment.trials.get_ref();
+    if trials == 0 {
+        return Err(source.error(
+            &file.experiment.trials,
+            "experiment.trials",
+            "must be at least 1",
+        ));
+    }
+    let limits = &file.limits;
+    if *limits.max_rounds.get_ref() == 0 {
+        return Err(source.error(
+            &limits.max_rounds,
+            "limits.max_rounds",
+            "must be at least 1",
+        ));
+    }
+    let ticks = |seconds: &Spanned<f64>, field: &str| -> Result<u32, SourceError> {
+        let value = *seconds.get_ref();
+        if value.is_finite() && value > 0.0 && value <= 3600.0 {
+            Ok((value * f64::from(CONTROL_HZ)).round() as u32)
+        } else {
+            Err(source.error(seconds, field, "must be a number of seconds in (0, 3600]"))
+        }
+    };
+    let mut settings = TrialSettings {
+        max_rounds: *limits.max_rounds.get_ref(),
+        max_format_failures: limits.max_format_failures.max(1),
+        start_jitter: limits.start_jitter.max(0.0),
+        ..TrialSettings::default()
+    };
+    if limits.start_jitter == 0.0 {
+        settings.start_yaw_jitter = 0.0;
+    }
+    settings.distance.far = limits.far;
+    settings.distance.near = limits.near;
+    settings.execution.attempts = limits.attempts.max(1);
+    settings.execution.put_attempts = limits.put_attempts.max(1);
+    settings.execution.navigation_ticks =
+        ticks(&limits.navigation_seconds, "limits.navigation_seconds")?;
+    settings.execution.manipulation_ticks =
+        ticks(&limits.manipulation_seconds, "limits.manipulation_seconds")?;
+    let builtin = homie_planners::builtin_planner_names();
+    let name = file.planner.name.get_ref();
+    if !builtin.iter().any(|b| b.eq_ignore_ascii_case(name)) {
+        return Err(source.error(
+            &file.planner.name,
+            "planner.name",
+            format!(
+                "unknown planner `{name}` (built-in planners: {})",
+                builtin.join(", ")
+            ),
+        ));
+    }
+    Ok(Config {
+        task_paths: file.experiment.tasks.iter().map(|t| base.join(t)).collect(),
+        output: base.join(&file.experiment.output),
+        path: path.to_path_buf(),
+        settings,
+        file,
+    })
+}
+
+impl Config {
+    /// Planner options with path-like values (`script`) resolved against the config file.
+    pub fn planner_options(&self) -> homie_planners::PlannerOptions {
+        let base = self.path.parent().unwrap_or_else(|| Path::new("."));
+        let mut options = homie_planners::PlannerOptions::new();
+        for (key, value) in &self.file.planner.options {
+            let value = if key == "script" {
+                base.join(value).display().to_string()
+            } else {
+                value.clone()
+            };
+            options.set(key.clone(), value);
+        }
+        options
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(dir: &Path, text: &str) -> PathBuf {
+        let path = dir.join("config.toml");
+        std::fs::write(&path, text).expect("write config");
+        path
+    }
+
+    const MINIMAL: &str =
+        "[experiment]\nname = \"x\"\ntasks = [\"tasks\"]\n\n[planner]\nname = \"oracle\"\n";
+
+    #[test]
+    fn defaults_fill_an_emmoe_setup() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let config = load(&write(dir.path(), MINIMAL)).expect("valid");
+        assert_eq!(*config.file.experiment.trials.get_ref(), 3);
+        assert_eq!(config.settings.max_rounds, 20);
+        assert_eq!(config.settings.max_format_failures, 5);
+        assert_eq!(config.settings.execution.attempts, 3);
+        assert_eq!(config.settings.execution.put_attempts, 1);
+        assert_eq!(config.settings.execution.navigation_ticks, 1800);
+        assert_eq!(config.task_paths, vec![dir.path().join("tasks")]);
+        assert_eq!(config.file.skills.bindings()[&Action::GoTo], "navigate");
+    }
+
+    #[test]
+    fn errors_name_file_line_and_field() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let text = MINIMAL.replace("name = \"oracle\"", "name = \"gpt-7\"");
+        let err = load(&write(dir.path(), &text)).expect_err("unknown planner");
+        assert_eq!((err.line, err.field.as_str()), (6, "planner.name"), "{err}");
+        assert!(err.to_string().contains("config.toml:6:"), "{err}");
+
+        let text = format!("{MINIMAL}\n[limits]\nnavigation_seconds = -1.0\n");
+        let err = load(&write(dir.path(), &text)).expect_err("negative budget");
+        assert_eq!(
+            (err.line, err.field.as_str()),
+            (9, "limits.navigation_seconds"),
+            "{err}"
+        );
+
+        let text = format!("{MINIMAL}\n[limits]\nmax_roundz = 3\n");
+        let err = load(&write(dir.path(), &text)).expect_err("typo");
+        assert_eq!(err.line, 9, "{err}");
+        assert!(err.message.contains("max_roundz"), "{err}");
+
+        let text = MINIMAL.replace("name = \"x\"\n", "name = \"x\"\ntrials = 0\n");
+        let err = load(&write(dir.path(), &text)).expect_err("zero trials");
+        assert_eq!(err.field, "experiment.trials", "{err}");
+    }
+}

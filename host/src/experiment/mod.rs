@@ -1,0 +1,301 @@
+//! Experiments: a configuration ([`config`]) run over its tasks and trials, written into a run
+//! directory with one journal per trial and the metrics.
+//!
+//! Run directory layout:
+//! - `config.toml`: the configuration as resolved (defaults filled in);
+//! - `manifest.json`: host version, planner, skills, tasks, seeds;
+//! - `journals/<task>-<trial>.jsonl`: one journal per trial (written whole, then renamed into
+//!   place, so a journal is either complete or absent);
+//! - `trials.json`: the scored record of every trial;
+//! - `metrics.json`: the metrics report;
+//! - `timings.json`: wall-clock and physics figures (kept out of the journals, which are
+//!   byte-identical across runs of the same config).
+
+pub mod config;
+
+use crate::plugins::{PluginError, SkillSet, builtin_planner};
+use crate::source::SourceError;
+use crate::task::{self, Task};
+use crate::trial::{JournalLine, TrialOutput, TrialSpec, run_trial};
+use homie_metrics::{MetricsReport, TrialRecord, score};
+use homie_plugin_api::RobotSpec;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+pub use config::Config;
+
+/// Why an experiment could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// A configuration, scene or task file is invalid.
+    #[error(transparent)]
+    Source(#[from] SourceError),
+    /// Plugins could not be set up.
+    #[error("{0}")]
+    Plugin(#[from] PluginError),
+    /// The run directory could not be written.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The path.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// No task matched.
+    #[error("no tasks to run (check experiment.tasks and experiment.only in {0})")]
+    NoTasks(PathBuf),
+}
+
+/// A loaded experiment, ready to run.
+#[derive(Debug, Clone)]
+pub struct Experiment {
+    /// The configuration.
+    pub config: Config,
+    /// The tasks to run, in order.
+    pub tasks: Vec<Arc<Task>>,
+}
+
+/// The seed of one trial, derived from the experiment seed, the task id and the trial index.
+pub fn trial_seed(seed: u64, task: &str, trial: u32) -> u64 {
+    let mut hasher = Sha256::new();
+    hasher.update(seed.to_le_bytes());
+    hasher.update(task.as_bytes());
+    hasher.update(trial.to_le_bytes());
+    let digest = hasher.finalize();
+    let mut bytes = [0u8; 8];
+    bytes.copy_from_slice(&digest[..8]);
+    u64::from_le_bytes(bytes)
+}
+
+/// A finished trial as reported to the caller.
+#[derive(Debug, Clone)]
+pub struct TrialReport {
+    /// The scored record.
+    pub record: TrialRecord,
+    /// Wall-clock seconds the trial took.
+    pub seconds: f64,
+    /// Physics steps.
+    pub physics_steps: u64,
+    /// Seconds inside physics stepping.
+    pub physics_seconds: f64,
+}
+
+/// A finished experiment.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    /// The run directory.
+    pub directory: PathBuf,
+    /// Every trial.
+    pub trials: Vec<TrialReport>,
+    /// The metrics.
+    pub metrics: MetricsReport,
+    /// Wall-clock seconds.
+    pub seconds: f64,
+}
+
+#[derive(Serialize)]
+struct Manifest<'a> {
+    host_version: &'a str,
+    api_version: String,
+    experiment: &'a str,
+    planner: &'a str,
+    skills: Vec<String>,
+    seed: u64,
+    trials_per_task: u32,
+    tasks: Vec<ManifestTask<'a>>,
+}
+
+#[derive(Serialize)]
+struct ManifestTask<'a> {
+    id: &'a str,
+    scene: &'a str,
+    file: String,
+    seeds: Vec<u64>,
+}
+
+#[derive(Serialize)]
+struct Timings {
+    seconds: f64,
+    trials: Vec<TrialTiming>,
+    physics_steps: u64,
+    physics_seconds: f64,
+}
+
+#[derive(Serialize)]
+struct TrialTiming {
+    task: String,
+    trial: u32,
+    seconds: f64,
+    physics_steps: u64,
+    physics_seconds: f64,
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExperimentError + '_ {
+    move |source| ExperimentError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes a file whole: to a temporary name first, then renamed into place.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(io_error(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io_error(path))
+}
+
+fn json<T: Serialize>(value: &T) -> Vec<u8> {
+    let mut bytes = serde_json::to_vec_pretty(value).unwrap_or_default();
+    bytes.push(b'\n');
+    bytes
+}
+
+/// The journal as JSON lines.
+pub fn journal_bytes(journal: &[JournalLine]) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    for line in journal {
+        if let Ok(mut text) = serde_json::to_vec(line) {
+            bytes.append(&mut text);
+            bytes.push(b'\n');
+        }
+    }
+    bytes
+}
+
+impl Experiment {
+    /// Loads a configuration and its tasks.
+    pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
+        let config = config::load(path)?;
+        let mut tasks = task::load_all(&config.task_paths)?;
+        let only = &config.file.experiment.only;
+        if !only.is_empty() {
+            tasks.retain(|t| only.contains(&t.id));
+        }
+        if tasks.is_empty() {
+            return Err(ExperimentError::NoTasks(path.to_path_buf()));
+        }
+        Ok(Experiment {
+            config,
+            tasks: tasks.into_iter().map(Arc::new).collect(),
+        })
+    }
+
+    /// The run directory: `<output>/<experiment name>`.
+    pub fn default_directory(&self) -> PathBuf {
+        self.config.output.join(&self.config.file.experiment.name)
+    }
+
+    /// Runs every trial of every task, writing the run directory. `on_trial` is called after
+    /// each trial (for printing); a progress bar is drawn when `progress` is set.
+    pub fn run(
+        &self,
+        directory: &Path,
+        progress: bool,
+        mut on_trial: impl FnMut(&TrialReport, &ProgressBar),
+    ) -> Result<RunSummary, ExperimentError> {
+        let started = Instant::now();
+        let file = &self.config.file;
+        let mut skills = SkillSet::builtin(&file.skills.bindings())?;
+        let planner_name = file.planner.name.get_ref().to_lowercase();
+        let mut planner = builtin_planner(&planner_name, &self.config.planner_options())?;
+        let journals = directory.join("journals");
+        std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
+        let trials = *file.experiment.trials.get_ref();
+        let seed = file.experiment.seed;
+
+        let resolved = toml::to_string_pretty(file).unwrap_or_default();
+        write_atomic(&directory.join("config.toml"), resolved.as_bytes())?;
+        let manifest = Manifest {
+            host_version: env!("CARGO_PKG_VERSION"),
+            api_version: homie_plugin_api::API_VERSION.to_string(),
+            experiment: &file.experiment.name,
+            planner: &planner_name,
+            skills: skills.models().into_iter().map(|m| m.name).collect(),
+            seed,
+            trials_per_task: trials,
+            tasks: self
+                .tasks
+                .iter()
+                .map(|t| ManifestTask {
+                    id: &t.id,
+                    scene: &t.scene.name,
+                    file: t.file.display().to_string(),
+                    seeds: (0..trials).map(|k| trial_seed(seed, &t.id, k)).collect(),
+                })
+                .collect(),
+        };
+        write_atomic(&directory.join("manifest.json"), &json(&manifest))?;
+
+        let total = self.tasks.len() as u64 * u64::from(trials);
+        let bar = if progress {
+            ProgressBar::new(total)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} trials  {elapsed_precise} (eta {eta})  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        let mut reports = Vec::new();
+        for task in &self.tasks {
+            for trial in 0..trials {
+                bar.set_message(format!("{} #{}", task.id, trial + 1));
+                let spec = TrialSpec {
+                    task: Arc::clone(task),
+                    trial,
+                    seed: trial_seed(seed, &task.id, trial),
+                    robot: RobotSpec::default(),
+                    settings: self.config.settings.clone(),
+                };
+                let trial_started = Instant::now();
+                let output: TrialOutput = run_trial(&spec, planner.as_mut(), &mut skills);
+                let path = journals.join(format!("{}-{}.jsonl", task.id, trial + 1));
+                write_atomic(&path, &journal_bytes(&output.journal))?;
+                let report = TrialReport {
+                    record: output.record,
+                    seconds: trial_started.elapsed().as_secs_f64(),
+                    physics_steps: output.physics_steps,
+                    physics_seconds: output.physics_nanos as f64 * 1e-9,
+                };
+                tracing::info!(task = %task.id, trial = trial + 1, seconds = report.seconds, "trial finished");
+                on_trial(&report, &bar);
+                bar.inc(1);
+                reports.push(report);
+            }
+        }
+        bar.finish_and_clear();
+        let records: Vec<TrialRecord> = reports.iter().map(|r| r.record.clone()).collect();
+        let metrics = score(&records);
+        write_atomic(&directory.join("trials.json"), &json(&records))?;
+        write_atomic(&directory.join("metrics.json"), &json(&metrics))?;
+        let seconds = started.elapsed().as_secs_f64();
+        let timings = Timings {
+            seconds,
+            trials: reports
+                .iter()
+                .map(|r| TrialTiming {
+                    task: r.record.task_id.clone(),
+                    trial: r.record.trial + 1,
+                    seconds: r.seconds,
+                    physics_steps: r.physics_steps,
+                    physics_seconds: r.physics_seconds,
+                })
+                .collect(),
+            physics_steps: reports.iter().map(|r| r.physics_steps).sum(),
+            physics_seconds: reports.iter().map(|r| r.physics_seconds).sum(),
+        };
+        write_atomic(&directory.join("timings.json"), &json(&timings))?;
+        Ok(RunSummary {
+            directory: directory.to_path_buf(),
+            trials: reports,
+            metrics,
+            seconds,
+        })
+    }
+}

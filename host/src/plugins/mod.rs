@@ -1,0 +1,196 @@
+//! Plugins the host drives: skills bound to actions and the planner. This module holds the
+//! built-in transport (trait objects from a compile-time registry) and the guard that contains a
+//! plugin's panics.
+
+use homie_plugin_api::{API_VERSION, Action, ModelInfo, Planner, Skill, SkillInfo};
+use std::collections::BTreeMap;
+use std::panic::{AssertUnwindSafe, catch_unwind};
+
+/// Why plugins could not be set up.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PluginError {
+    /// No built-in skill of that name.
+    #[error("unknown skill `{name}` (built-in skills: {known})")]
+    UnknownSkill {
+        /// The name asked for.
+        name: String,
+        /// The names available.
+        known: String,
+    },
+    /// The skill bound to an action does not implement it.
+    #[error("skill `{skill}` does not implement `{action}` (it implements: {implements})")]
+    WrongAction {
+        /// The skill.
+        skill: String,
+        /// The action it was bound to.
+        action: Action,
+        /// What it implements.
+        implements: String,
+    },
+    /// The plugin was built against an incompatible API version.
+    #[error("plugin `{name}` speaks API {found}, this host speaks {expected}")]
+    ApiVersion {
+        /// The plugin.
+        name: String,
+        /// Its version.
+        found: String,
+        /// The host's version.
+        expected: String,
+    },
+    /// A planner could not be built.
+    #[error("planner: {0}")]
+    Planner(String),
+    /// A skill failed while describing itself.
+    #[error("skill: {0}")]
+    Skill(String),
+}
+
+/// Runs a plugin call, turning a panic into an error message.
+pub fn guarded<T>(call: impl FnOnce() -> T) -> Result<T, String> {
+    catch_unwind(AssertUnwindSafe(call)).map_err(|payload| {
+        let message = payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic payload".to_string());
+        format!("plugin panicked: {message}")
+    })
+}
+
+/// One loaded skill.
+pub struct LoadedSkill {
+    /// What it says about itself (read once at load).
+    pub info: SkillInfo,
+    /// The skill.
+    pub skill: Box<dyn Skill>,
+}
+
+/// The skills of an experiment: each action bound to one skill; every skill is offered to the
+/// planner as a model.
+pub struct SkillSet {
+    skills: Vec<LoadedSkill>,
+    bindings: BTreeMap<Action, usize>,
+}
+
+impl SkillSet {
+    /// Builds the skill set from `action → built-in skill name` bindings.
+    pub fn builtin(bindings: &BTreeMap<Action, String>) -> Result<SkillSet, PluginError> {
+        let mut skills: Vec<Box<dyn Skill>> = Vec::new();
+        for name in bindings.values() {
+            if skills.iter().any(|s| s.info().name == *name) {
+                continue;
+            }
+            let skill =
+                homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
+                    name: name.clone(),
+                    known: homie_skills::builtin_skills()
+                        .iter()
+                        .map(|s| s.info().name)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })?;
+            skills.push(skill);
+        }
+        SkillSet::new(skills, bindings)
+    }
+
+    /// Builds a skill set from skills (of any origin) and `action → skill name` bindings. Every
+    /// skill is offered to the planner; each bound action must be implemented by its skill.
+    pub fn new(
+        skills: Vec<Box<dyn Skill>>,
+        bindings: &BTreeMap<Action, String>,
+    ) -> Result<SkillSet, PluginError> {
+        let mut loaded: Vec<LoadedSkill> = Vec::new();
+        for skill in skills {
+            let info = guarded(|| skill.info()).map_err(PluginError::Skill)?;
+            if !API_VERSION.accepts(info.api_version) {
+                return Err(PluginError::ApiVersion {
+                    name: info.name,
+                    found: info.api_version.to_string(),
+                    expected: API_VERSION.to_string(),
+                });
+            }
+            loaded.push(LoadedSkill { info, skill });
+        }
+        let mut bound = BTreeMap::new();
+        for (action, name) in bindings {
+            let index = loaded
+                .iter()
+                .position(|s| s.info.name == *name)
+                .ok_or_else(|| PluginError::UnknownSkill {
+                    name: name.clone(),
+                    known: loaded
+                        .iter()
+                        .map(|s| s.info.name.clone())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })?;
+            let info = &loaded[index].info;
+            if !info.actions.contains(action) {
+                return Err(PluginError::WrongAction {
+                    skill: info.name.clone(),
+                    action: *action,
+                    implements: info
+                        .actions
+                        .iter()
+                        .map(|a| a.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            }
+            bound.insert(*action, index);
+        }
+        Ok(SkillSet {
+            skills: loaded,
+            bindings: bound,
+        })
+    }
+
+    /// The models offered to the planner.
+    pub fn models(&self) -> Vec<ModelInfo> {
+        self.skills
+            .iter()
+            .map(|s| ModelInfo {
+                name: s.info.name.clone(),
+                actions: s.info.actions.clone(),
+            })
+            .collect()
+    }
+
+    /// The skill to run for `action`: the model the planner named when it implements the
+    /// action, else the skill bound to the action.
+    pub fn for_action(&mut self, action: Action, model: Option<&str>) -> Option<&mut LoadedSkill> {
+        let named = model.and_then(|m| {
+            self.skills
+                .iter()
+                .position(|s| s.info.name == m && s.info.actions.contains(&action))
+        });
+        let index = named.or_else(|| self.bindings.get(&action).copied())?;
+        self.skills.get_mut(index)
+    }
+
+    /// Whether an action has a skill.
+    pub fn has(&self, action: Action) -> bool {
+        self.bindings.contains_key(&action)
+    }
+}
+
+/// Builds a built-in planner by name.
+pub fn builtin_planner(
+    name: &str,
+    options: &homie_planners::PlannerOptions,
+) -> Result<Box<dyn Planner>, PluginError> {
+    homie_planners::builtin_planner(name, options).map_err(|e| PluginError::Planner(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn panics_become_errors() {
+        let result: Result<(), String> = guarded(|| panic!("boom"));
+        assert_eq!(result, Err("plugin panicked: boom".to_string()));
+        assert_eq!(guarded(|| 3), Ok(3));
+    }
+}

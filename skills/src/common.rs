@@ -1,0 +1,108 @@
+//! Plumbing shared by the skills: skill descriptions, input validation and small controllers.
+
+use crate::geom::all_finite;
+use homie_plugin_api::{
+    API_VERSION, Action, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
+};
+
+/// The description of a built-in skill.
+pub(crate) fn info(name: &str, actions: Vec<Action>) -> SkillInfo {
+    SkillInfo {
+        name: name.to_string(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        api_version: API_VERSION,
+        actions,
+    }
+}
+
+/// Why an observation cannot be used, if it cannot.
+pub(crate) fn check_observation(obs: &SkillObservation) -> Result<(), String> {
+    let ok = all_finite(&obs.base)
+        && all_finite(&obs.arm)
+        && all_finite(&obs.grasp_point)
+        && all_finite(&obs.target.position)
+        && obs.target.yaw.is_finite()
+        && obs.target.joint_position.is_none_or(f64::is_finite)
+        && obs.target.handle.is_none_or(|h| all_finite(&h))
+        && obs
+            .place
+            .as_ref()
+            .is_none_or(|p| all_finite(&p.position) && p.joint_position.is_none_or(f64::is_finite));
+    if ok {
+        Ok(())
+    } else {
+        Err("invalid observation: non-finite values".to_string())
+    }
+}
+
+/// Why a target description cannot be used, if it cannot.
+pub(crate) fn check_target(t: &TargetInfo) -> Result<(), String> {
+    let mut values = vec![t.yaw];
+    values.extend_from_slice(&t.position);
+    values.extend_from_slice(&t.half_extents);
+    if let Some(j) = &t.joint {
+        values.extend_from_slice(&j.anchor);
+        values.extend_from_slice(&j.axis);
+        values.extend_from_slice(&j.handle);
+        values.extend_from_slice(&[
+            j.position,
+            j.lower,
+            j.upper,
+            j.open_threshold,
+            j.closed_threshold,
+        ]);
+    }
+    for s in t.surfaces.iter().chain(t.support.iter()) {
+        values.extend_from_slice(&s.center);
+        values.extend_from_slice(&s.half_size);
+        values.extend_from_slice(&[s.yaw, s.clearance]);
+        for o in &s.occupied {
+            values.extend_from_slice(o);
+        }
+    }
+    if all_finite(&values) && t.half_extents.iter().all(|h| *h >= 0.0) {
+        Ok(())
+    } else {
+        Err(format!(
+            "target `{}` has non-finite or negative geometry",
+            t.name
+        ))
+    }
+}
+
+/// Why the robot description cannot be used, if it cannot.
+pub(crate) fn check_request(r: &SkillRequest) -> Result<(), String> {
+    let robot = &r.robot;
+    let mut values = vec![
+        robot.base_radius,
+        robot.max_linear_velocity,
+        robot.max_angular_velocity,
+        robot.grasp_radius,
+    ];
+    values.extend_from_slice(&robot.arm.shoulder);
+    values.extend_from_slice(&robot.arm.links);
+    values.extend_from_slice(&robot.arm.rest);
+    for l in &robot.arm.limits {
+        values.extend_from_slice(&[l.lower, l.upper, l.max_velocity]);
+    }
+    if !all_finite(&values) || robot.base_radius <= 0.0 || robot.arm.links.iter().any(|l| *l <= 0.0)
+    {
+        return Err("robot description has non-finite or non-positive values".into());
+    }
+    check_target(&r.target)?;
+    if let Some(p) = &r.place {
+        check_target(p)?;
+    }
+    Ok(())
+}
+
+/// Turning-rate command towards a heading error `err`, with a minimum magnitude so the base
+/// does not creep.
+pub(crate) fn turn_rate(err: f64, max: f64) -> f64 {
+    let w = (2.5 * err).clamp(-max, max);
+    if w.abs() < 0.15 && err.abs() > 1e-3 {
+        0.15f64.copysign(err)
+    } else {
+        w
+    }
+}

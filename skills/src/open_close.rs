@@ -1,0 +1,545 @@
+//! The `open` and `close` skills (one struct): grasp a door's or drawer's handle and move it
+//! along the joint's path.
+//!
+//! The gripper first reaches a pre-grasp point 0.1 m out from the handle (outward: away from
+//! the furniture, perpendicular to the front), moves onto the handle and closes; the hold is
+//! checked (`gripper.handle == target`). Then, every tick, the next handle target is computed
+//! from the *current* handle position: rotated about the hinge axis by a small angle for a door,
+//! moved along the slide axis for a drawer. The arm tracks it by IK in the base frame predicted
+//! for the end of the tick, while the base backs up (or closes in, or turns) when the handle
+//! gets too close or too far, or the door panel comes near — the arm alone cannot span a whole
+//! door swing. The skill stops when the joint is past the open threshold plus a margin (Open)
+//! or below the closed threshold minus a margin (Close), opens the gripper and pulls the hand
+//! back. A lost handle is re-grasped once; no progress for 3 s fails.
+
+use crate::approach::{front_normal, swing_radius};
+use crate::common::{check_observation, check_request, info, turn_rate};
+use crate::follow::min_range_in_sector;
+use crate::geom::{self, bearing, dist2, integrate_unicycle, normalize3, rotate_about, xy};
+use crate::grid::InflatedGrid;
+use crate::ik;
+use crate::motion::{ArmMotion, MotionStep, Waypoint};
+use crate::reposition::{BaseMove, BaseStep, choose_pose};
+use homie_plugin_api::kinematics::world_to_base;
+use homie_plugin_api::{
+    Action, ArmCommand, CONTROL_HZ, GripperCommand, JointInfo, JointKind, PluginError, RobotSpec,
+    Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+};
+
+/// Distance of the pre-grasp point out from the handle, m.
+pub const PRE_GRASP: f64 = 0.10;
+/// Hinge rotation per tick while operating a door, rad.
+pub const DOOR_STEP: f64 = 0.012;
+/// Slide per tick while operating a drawer, m.
+pub const DRAWER_STEP: f64 = 0.006;
+/// Ticks without joint progress before failing (3 s).
+const NO_PROGRESS_TICKS: u32 = 90;
+/// Pitches tried for the handle, horizontal first.
+const PITCHES: [f64; 5] = [0.0, -0.3, 0.3, -0.6, 0.6];
+
+/// The `open` / `close` skill.
+#[derive(Debug)]
+pub struct OpenClose {
+    action: Action,
+    state: Option<State>,
+}
+
+impl OpenClose {
+    /// The skill for [`Action::Open`] or [`Action::Close`] (any other action is treated as
+    /// Open).
+    pub fn new(action: Action) -> Self {
+        let action = if action == Action::Close {
+            Action::Close
+        } else {
+            Action::Open
+        };
+        OpenClose {
+            action,
+            state: None,
+        }
+    }
+
+    /// The opening skill.
+    pub fn open() -> Self {
+        OpenClose::new(Action::Open)
+    }
+
+    /// The closing skill.
+    pub fn close() -> Self {
+        OpenClose::new(Action::Close)
+    }
+}
+
+#[derive(Debug)]
+struct State {
+    robot: RobotSpec,
+    target: TargetInfo,
+    joint: JointInfo,
+    opening: bool,
+    /// Joint position to reach.
+    goal: f64,
+    grid: Option<InflatedGrid>,
+    origin: Option<[f64; 2]>,
+    phase: Phase,
+    pitch: f64,
+    regrasps: u32,
+    moves: u32,
+    best: f64,
+    best_tick: u32,
+    stuck_ticks: u32,
+}
+
+#[derive(Debug)]
+enum Phase {
+    Plan,
+    Base(BaseMove),
+    Reach(ArmMotion),
+    Grasp { ticks: u32 },
+    Operate,
+    Release { ticks: u32 },
+    Retract(ArmMotion),
+    Finished(SkillStatus),
+}
+
+impl Skill for OpenClose {
+    fn info(&self) -> SkillInfo {
+        match self.action {
+            Action::Close => info("close", vec![Action::Close]),
+            _ => info("open", vec![Action::Open]),
+        }
+    }
+
+    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
+        self.state = None;
+        if request.action != self.action {
+            return Err(PluginError::InvalidRequest(format!(
+                "{} cannot {}",
+                self.action.lower(),
+                request.action.lower()
+            )));
+        }
+        check_request(request).map_err(PluginError::InvalidRequest)?;
+        let joint = request.target.joint.clone().ok_or_else(|| {
+            PluginError::InvalidRequest(format!("{} has no door or drawer", request.target.name))
+        })?;
+        let axis = normalize3(joint.axis).ok_or_else(|| {
+            PluginError::InvalidRequest(format!(
+                "{} has a degenerate joint axis",
+                request.target.name
+            ))
+        })?;
+        let joint = JointInfo { axis, ..joint };
+        let opening = self.action == Action::Open;
+        let goal = goal_position(&joint, opening);
+        self.state = Some(State {
+            robot: request.robot.clone(),
+            target: request.target.clone(),
+            opening,
+            goal,
+            grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
+            origin: None,
+            phase: Phase::Plan,
+            pitch: 0.0,
+            regrasps: 0,
+            moves: 0,
+            best: joint.position,
+            best_tick: 0,
+            stuck_ticks: 0,
+            joint,
+        });
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
+        let state = self
+            .state
+            .as_mut()
+            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
+        if let Phase::Finished(status) = &state.phase {
+            return Ok(SkillCommand {
+                status: status.clone(),
+                ..SkillCommand::idle()
+            });
+        }
+        let cmd = match check_observation(obs) {
+            Ok(()) => state.tick(obs),
+            Err(e) => SkillCommand::failed(e),
+        };
+        if cmd.status != SkillStatus::Running {
+            state.phase = Phase::Finished(cmd.status.clone());
+        }
+        Ok(cmd)
+    }
+
+    fn end(&mut self) {
+        self.state = None;
+    }
+}
+
+/// The joint position the skill drives to: past the open threshold by a margin (at most half
+/// way to the upper limit), or below the closed threshold by a margin (at most half way to the
+/// lower limit).
+pub fn goal_position(joint: &JointInfo, opening: bool) -> f64 {
+    let margin = match joint.kind {
+        JointKind::Revolute => 0.1,
+        JointKind::Prismatic => 0.04,
+    };
+    if opening {
+        (joint.open_threshold + margin)
+            .min(0.5 * (joint.open_threshold + joint.upper))
+            .max(joint.open_threshold)
+    } else {
+        (joint.closed_threshold - margin)
+            .max(0.5 * (joint.closed_threshold + joint.lower))
+            .min(joint.closed_threshold)
+    }
+}
+
+/// The handle target one step along the joint's path from the current handle position `handle`
+/// at joint position `position`, towards `goal`.
+pub fn next_handle_target(
+    joint: &JointInfo,
+    handle: [f64; 3],
+    position: f64,
+    goal: f64,
+) -> [f64; 3] {
+    let step = match joint.kind {
+        JointKind::Revolute => DOOR_STEP,
+        JointKind::Prismatic => DRAWER_STEP,
+    };
+    let want = goal - position;
+    let limited = (position + want.clamp(-step, step)).clamp(joint.lower, joint.upper) - position;
+    // Aim a little past the goal so the spring-pulled handle gets there.
+    let delta = if want.abs() < step {
+        want + 0.3 * step.copysign(want)
+    } else {
+        limited
+    };
+    match joint.kind {
+        JointKind::Revolute => rotate_about(handle, joint.anchor, joint.axis, delta),
+        JointKind::Prismatic => [
+            handle[0] + joint.axis[0] * delta,
+            handle[1] + joint.axis[1] * delta,
+            handle[2] + joint.axis[2] * delta,
+        ],
+    }
+}
+
+impl State {
+    fn done(&self, position: f64) -> bool {
+        if self.opening {
+            position >= self.goal - 1e-6
+        } else {
+            position <= self.goal + 1e-6
+        }
+    }
+
+    fn handle_plan(
+        &self,
+        base: [f64; 3],
+        handle: [f64; 3],
+        exact: bool,
+    ) -> Option<(f64, [f64; 3], [f64; 3])> {
+        let n = front_normal(&self.joint, handle)?;
+        let off = if exact { 0.0 } else { 0.01 };
+        let grasp = [handle[0] + n[0] * off, handle[1] + n[1] * off, handle[2]];
+        let pre = [
+            handle[0] + n[0] * PRE_GRASP,
+            handle[1] + n[1] * PRE_GRASP,
+            handle[2],
+        ];
+        let arm = &self.robot.arm;
+        PITCHES.iter().find_map(|&pitch| {
+            let ok = ik::solve(arm, world_to_base(base, pre), pitch, None).is_some()
+                && ik::solve(arm, world_to_base(base, grasp), pitch, None).is_some();
+            ok.then_some((pitch, pre, grasp))
+        })
+    }
+
+    fn tick(&mut self, obs: &SkillObservation) -> SkillCommand {
+        let name = self.target.name.clone();
+        let origin = *self.origin.get_or_insert([obs.base[0], obs.base[1]]);
+        let position = obs.target.joint_position.unwrap_or(self.joint.position);
+        let handle = obs.target.handle.unwrap_or(self.joint.handle);
+        loop {
+            match &mut self.phase {
+                Phase::Plan => {
+                    if self.regrasps == 0 && self.done(position) && obs.gripper.handle.is_none() {
+                        return SkillCommand::done();
+                    }
+                    if obs.gripper.holding.is_some() {
+                        return SkillCommand::failed("the gripper holds an object");
+                    }
+                    let exact = self.regrasps > 0;
+                    if let Some((pitch, pre, grasp)) = self.handle_plan(obs.base, handle, exact) {
+                        self.pitch = pitch;
+                        let motion = ArmMotion::new(
+                            obs.grasp_point,
+                            &obs.arm,
+                            vec![
+                                Waypoint::new(
+                                    [obs.grasp_point[0], obs.grasp_point[1], pre[2]],
+                                    pitch,
+                                    0.3,
+                                ),
+                                Waypoint::new(pre, pitch, 0.3),
+                                Waypoint::new(grasp, pitch, 0.08),
+                            ],
+                        );
+                        self.phase = Phase::Reach(motion);
+                        let open = if obs.gripper.closed {
+                            GripperCommand::Open
+                        } else {
+                            GripperCommand::Keep
+                        };
+                        return SkillCommand {
+                            gripper: open,
+                            ..SkillCommand::idle()
+                        };
+                    }
+                    if self.moves >= 2 {
+                        return SkillCommand::failed(format!(
+                            "the handle of {name} is out of reach"
+                        ));
+                    }
+                    let clearance = self.robot.base_radius + 0.03;
+                    let this = &*self;
+                    let pose = choose_pose(
+                        this.grid.as_ref(),
+                        obs.base,
+                        origin,
+                        xy(handle),
+                        0.6,
+                        clearance,
+                        |b| this.handle_plan(b, handle, exact).is_some(),
+                    );
+                    let Some(pose) = pose else {
+                        return SkillCommand::failed(format!(
+                            "the handle of {name} is out of reach from any base pose within 0.6 m"
+                        ));
+                    };
+                    self.moves += 1;
+                    self.phase = Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
+                }
+                Phase::Base(mv) => match mv.step(obs.base, &obs.lidar) {
+                    BaseStep::Moving(v) => {
+                        return SkillCommand {
+                            base: v,
+                            ..SkillCommand::idle()
+                        };
+                    }
+                    BaseStep::Arrived | BaseStep::Blocked => self.phase = Phase::Plan,
+                },
+                Phase::Reach(motion) => {
+                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
+                        MotionStep::Moving(q) => return arm(q),
+                        MotionStep::Arrived(q) => {
+                            self.phase = Phase::Grasp { ticks: 0 };
+                            return SkillCommand {
+                                gripper: GripperCommand::Close,
+                                ..arm(q)
+                            };
+                        }
+                        MotionStep::Unreachable => {
+                            return SkillCommand::failed(format!(
+                                "the arm cannot reach the handle of {name}"
+                            ));
+                        }
+                        MotionStep::Stalled => {
+                            return SkillCommand::failed(format!(
+                                "the arm stalled reaching the handle of {name}"
+                            ));
+                        }
+                    }
+                }
+                Phase::Grasp { ticks } => {
+                    *ticks += 1;
+                    if obs.gripper.handle == Some(self.target.id) {
+                        self.phase = Phase::Operate;
+                        self.best = position;
+                        self.best_tick = obs.tick;
+                        self.stuck_ticks = 0;
+                        continue;
+                    }
+                    if *ticks < 8 {
+                        return SkillCommand::idle();
+                    }
+                    if self.regrasps >= 1 {
+                        return SkillCommand {
+                            gripper: GripperCommand::Open,
+                            ..SkillCommand::failed(format!("could not grasp the handle of {name}"))
+                        };
+                    }
+                    self.regrasps += 1;
+                    self.phase = Phase::Plan;
+                }
+                Phase::Operate => {
+                    if obs.gripper.handle != Some(self.target.id) {
+                        if self.regrasps >= 1 {
+                            return SkillCommand {
+                                gripper: GripperCommand::Open,
+                                ..SkillCommand::failed(format!("lost the handle of {name}"))
+                            };
+                        }
+                        self.regrasps += 1;
+                        self.phase = Phase::Plan;
+                        continue;
+                    }
+                    if self.done(position) {
+                        self.phase = Phase::Release { ticks: 0 };
+                        return SkillCommand {
+                            gripper: GripperCommand::Open,
+                            ..SkillCommand::idle()
+                        };
+                    }
+                    let progress = if self.opening {
+                        position - self.best
+                    } else {
+                        self.best - position
+                    };
+                    if progress > 0.005 {
+                        self.best = position;
+                        self.best_tick = obs.tick;
+                    } else if obs.tick.saturating_sub(self.best_tick) > NO_PROGRESS_TICKS {
+                        return SkillCommand {
+                            gripper: GripperCommand::Open,
+                            ..SkillCommand::failed(format!("no progress: {name} does not move"))
+                        };
+                    }
+                    return self.operate(obs, handle, position);
+                }
+                Phase::Release { ticks } => {
+                    *ticks += 1;
+                    if obs.gripper.handle.is_none() || *ticks > 5 {
+                        // Pull the hand back towards the base.
+                        let g = obs.grasp_point;
+                        let d = geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]])
+                            .unwrap_or([0.0, 0.0]);
+                        let back = [g[0] + d[0] * 0.15, g[1] + d[1] * 0.15, g[2]];
+                        let pitch = ik::gripper_pitch(&obs.arm);
+                        self.phase = Phase::Retract(ArmMotion::new(
+                            g,
+                            &obs.arm,
+                            vec![Waypoint::new(back, pitch, 0.2)],
+                        ));
+                        continue;
+                    }
+                    return SkillCommand {
+                        gripper: GripperCommand::Open,
+                        ..SkillCommand::idle()
+                    };
+                }
+                Phase::Retract(motion) => {
+                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
+                        MotionStep::Moving(q) => return arm(q),
+                        _ => return SkillCommand::done(),
+                    }
+                }
+                Phase::Finished(status) => {
+                    return SkillCommand {
+                        status: status.clone(),
+                        ..SkillCommand::idle()
+                    };
+                }
+            }
+        }
+    }
+
+    /// One tick of moving the grasped handle along the joint's path.
+    fn operate(&mut self, obs: &SkillObservation, handle: [f64; 3], position: f64) -> SkillCommand {
+        let r = self.robot.base_radius;
+        let target = next_handle_target(&self.joint, handle, position, self.goal);
+        // Base: keep the handle at a comfortable distance and bearing, away from the door.
+        let d = dist2(xy(obs.base), xy(target));
+        let b = bearing(obs.base, xy(target));
+        let mut v: f64 = if d < 0.5 {
+            -0.15
+        } else if d > 0.85 {
+            0.08
+        } else {
+            0.0
+        };
+        let front = min_range_in_sector(&obs.lidar, 0.0, 1.2);
+        if self.joint.kind == JointKind::Revolute && front < r + 0.08 {
+            v = -0.12;
+        }
+        if v > 0.0 && self.joint.kind == JointKind::Revolute {
+            let next = integrate_unicycle(obs.base, [v, 0.0], 0.5);
+            if dist2(xy(next), xy(self.joint.anchor)) < swing_radius(&self.joint, handle) + r + 0.03
+            {
+                v = 0.0;
+            }
+        }
+        if v > 0.0 && min_range_in_sector(&obs.lidar, 0.0, 0.6) < r + 0.05 {
+            v = 0.0;
+        }
+        if v < 0.0 && min_range_in_sector(&obs.lidar, std::f64::consts::PI, 0.8) < r + 0.05 {
+            v = 0.0;
+        }
+        let w = if b.abs() > 0.7 {
+            turn_rate(b - 0.5f64.copysign(b), 0.5)
+        } else {
+            0.0
+        };
+        let base_cmd = [v, w];
+        let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
+        let arm_spec = &self.robot.arm;
+        let solve = |p: [f64; 3], pitch: f64| {
+            let local = world_to_base(predicted, p);
+            ik::solve_near(arm_spec, local, pitch, obs.arm[0], &obs.arm)
+        };
+        let pitch = self.pitch;
+        let q = solve(target, pitch)
+            .map(|q| (q, pitch))
+            .or_else(|| {
+                PITCHES
+                    .iter()
+                    .find_map(|&p| solve(target, p).map(|q| (q, p)))
+            })
+            .or_else(|| solve(handle, pitch).map(|q| (q, pitch)));
+        match q {
+            Some((q, p)) => {
+                self.stuck_ticks = 0;
+                // Only switch pitch by small amounts: a jump would swing the hand off the handle.
+                if (p - pitch).abs() <= 0.31 {
+                    self.pitch = p;
+                    SkillCommand {
+                        base: base_cmd,
+                        arm: ArmCommand::Position(q),
+                        ..SkillCommand::idle()
+                    }
+                } else {
+                    SkillCommand {
+                        base: base_cmd,
+                        ..SkillCommand::idle()
+                    }
+                }
+            }
+            None => {
+                self.stuck_ticks += 1;
+                if self.stuck_ticks > 60 {
+                    return SkillCommand {
+                        gripper: GripperCommand::Open,
+                        ..SkillCommand::failed(format!(
+                            "the handle of {} went out of reach",
+                            self.target.name
+                        ))
+                    };
+                }
+                // Let the base bring the handle back into reach.
+                let v = if d < 0.6 { -0.12 } else { 0.08 };
+                SkillCommand {
+                    base: [v, turn_rate(b, 0.5)],
+                    ..SkillCommand::idle()
+                }
+            }
+        }
+    }
+}
+
+fn arm(q: ik::Joints) -> SkillCommand {
+    SkillCommand {
+        arm: ArmCommand::Position(q),
+        ..SkillCommand::idle()
+    }
+}

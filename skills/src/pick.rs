@@ -1,0 +1,446 @@
+//! The `pick` skill: grasp an object with the magic grasp and lift it.
+//!
+//! The grasp is planned from the object's box and its support: top-down (pitch −π/2, grasp
+//! point just above the object's top) when the support's clearance leaves room for the hand
+//! above the object, otherwise horizontal from the robot's side (grasp point just before the
+//! object's side facing the shoulder). A pre-grasp point 0.12 m back along the approach comes
+//! first. When no grasp is reachable from the current base pose the base turns to face the
+//! object and drives along the line to it (at most 0.6 m in all, watching the lidar). The arm
+//! moves in straight Cartesian segments: to the pre-grasp height next to the body, to the
+//! pre-grasp, slowly onto the grasp point; then the gripper closes, the hold is checked
+//! (`gripper.holding == target`), one closer re-grasp is tried if it did not take, and the
+//! object is lifted 0.15 m — from inside a container first a little up, then back out
+//! horizontally, then up.
+
+use crate::common::{check_observation, check_request, info};
+use crate::geom::{box_support, dist2, normalize2, xy};
+use crate::grid::InflatedGrid;
+use crate::ik;
+use crate::motion::{ArmMotion, MotionStep, Waypoint};
+use crate::reposition::{BaseMove, BaseStep, choose_pose};
+use homie_plugin_api::kinematics::{base_to_world, world_to_base};
+use homie_plugin_api::{
+    Action, ArmCommand, GripperCommand, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo,
+    SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+};
+use std::f64::consts::FRAC_PI_2;
+
+/// Distance of the pre-grasp point from the grasp point along the approach, m.
+pub const PRE_GRASP: f64 = 0.12;
+/// Gap between the grasp point and the object's surface, m.
+pub const GRASP_GAP: f64 = 0.02;
+/// Height of the lift, m.
+pub const LIFT: f64 = 0.15;
+/// Free height above the object needed for a top-down approach (hand, pre-grasp, margin), m.
+pub const TOP_DOWN_CLEARANCE: f64 = 0.32;
+/// Largest base shift for reaching, m.
+pub const MAX_SHIFT: f64 = 0.6;
+
+/// How the gripper approaches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Approach {
+    /// From above, gripper pointing down.
+    TopDown,
+    /// Horizontally from the robot's side.
+    Horizontal,
+}
+
+/// A planned grasp, in world coordinates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspPlan {
+    /// Approach direction.
+    pub approach: Approach,
+    /// Gripper pitch for every point.
+    pub pitch: f64,
+    /// Pre-grasp point.
+    pub pre: [f64; 3],
+    /// Grasp point.
+    pub grasp: [f64; 3],
+    /// Points to move through after the grasp (lift, retract).
+    pub lift: Vec<[f64; 3]>,
+}
+
+/// Plans a grasp of `target` (currently at `position`) from base pose `base`; `None` when no
+/// approach is reachable from there.
+pub fn plan_grasp(
+    robot: &RobotSpec,
+    target: &TargetInfo,
+    position: [f64; 3],
+    base: [f64; 3],
+) -> Option<GraspPlan> {
+    let half = target.half_extents;
+    let support_z = target
+        .support
+        .as_ref()
+        .map_or(position[2] - half[2], |s| s.center[2]);
+    let top_down_fits = target
+        .support
+        .as_ref()
+        .is_none_or(|s| s.clearance >= 2.0 * half[2] + TOP_DOWN_CLEARANCE);
+    let inside = target.support.as_ref().is_some_and(|s| s.inside);
+    let shoulder = base_to_world(base, robot.arm.shoulder);
+    let mut candidates = Vec::new();
+    if top_down_fits {
+        let grasp = [position[0], position[1], position[2] + half[2] + GRASP_GAP];
+        let pre = [grasp[0], grasp[1], grasp[2] + PRE_GRASP];
+        let lift = vec![[grasp[0], grasp[1], grasp[2] + LIFT]];
+        for pitch in [-FRAC_PI_2, -1.35, -1.2] {
+            candidates.push(GraspPlan {
+                approach: Approach::TopDown,
+                pitch,
+                pre,
+                grasp,
+                lift: lift.clone(),
+            });
+        }
+    }
+    if let Some(u) = normalize2([position[0] - shoulder[0], position[1] - shoulder[1]]) {
+        let reach = box_support(target.yaw, [half[0], half[1]], u) + GRASP_GAP;
+        let z = position[2].max(support_z + 0.03);
+        let grasp = [position[0] - u[0] * reach, position[1] - u[1] * reach, z];
+        let pre = [grasp[0] - u[0] * PRE_GRASP, grasp[1] - u[1] * PRE_GRASP, z];
+        let lift = if inside {
+            let room = target
+                .support
+                .as_ref()
+                .map_or(0.03, |s| s.clearance - 2.0 * half[2] - 0.03);
+            let up = room.clamp(0.0, 0.03);
+            let out = retract_distance(target, position, u);
+            let a = [grasp[0], grasp[1], z + up];
+            let b = [a[0] - u[0] * out, a[1] - u[1] * out, a[2]];
+            vec![a, b, [b[0], b[1], z + LIFT]]
+        } else {
+            vec![[grasp[0], grasp[1], z + LIFT]]
+        };
+        for pitch in [0.0, -0.25, 0.25] {
+            candidates.push(GraspPlan {
+                approach: Approach::Horizontal,
+                pitch,
+                pre,
+                grasp,
+                lift: lift.clone(),
+            });
+        }
+    }
+    candidates.into_iter().find(|c| reachable(robot, base, c))
+}
+
+/// How far to pull an object back horizontally (along `-u`) to get it out over the edge of its
+/// support, plus a margin.
+fn retract_distance(target: &TargetInfo, position: [f64; 3], u: [f64; 2]) -> f64 {
+    let r = target.half_extents[0].hypot(target.half_extents[1]);
+    let Some(s) = &target.support else { return 0.2 };
+    let l = crate::geom::to_box_frame(xy(s.center), s.yaw, xy(position));
+    let (sn, cs) = s.yaw.sin_cos();
+    let d = [-(cs * u[0] + sn * u[1]), -(-sn * u[0] + cs * u[1])];
+    let exit = |p: f64, d: f64, h: f64| {
+        if d > 1e-9 {
+            (h - p) / d
+        } else if d < -1e-9 {
+            (-h - p) / d
+        } else {
+            f64::INFINITY
+        }
+    };
+    let t = exit(l[0], d[0], s.half_size[0]).min(exit(l[1], d[1], s.half_size[1]));
+    (t.max(0.0) + r + 0.08).min(0.6)
+}
+
+fn reachable(robot: &RobotSpec, base: [f64; 3], plan: &GraspPlan) -> bool {
+    std::iter::once(&plan.pre)
+        .chain(std::iter::once(&plan.grasp))
+        .chain(plan.lift.iter())
+        .all(|p| ik::solve(&robot.arm, world_to_base(base, *p), plan.pitch, None).is_some())
+}
+
+/// The `pick` skill.
+#[derive(Debug, Default)]
+pub struct Pick {
+    state: Option<State>,
+}
+
+impl Pick {
+    /// A fresh skill.
+    pub fn new() -> Self {
+        Pick::default()
+    }
+}
+
+#[derive(Debug)]
+struct State {
+    robot: RobotSpec,
+    target: TargetInfo,
+    grid: Option<InflatedGrid>,
+    origin: Option<[f64; 2]>,
+    phase: Phase,
+    plan: Option<GraspPlan>,
+    moves: u32,
+    regrasped: bool,
+}
+
+#[derive(Debug)]
+enum Phase {
+    Plan,
+    Base(BaseMove),
+    Reach(ArmMotion),
+    Close { ticks: u32 },
+    Lift(ArmMotion),
+    Finished(SkillStatus),
+}
+
+impl Skill for Pick {
+    fn info(&self) -> SkillInfo {
+        info("pick", vec![Action::Pick])
+    }
+
+    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
+        self.state = None;
+        if request.action != Action::Pick {
+            return Err(PluginError::InvalidRequest(format!(
+                "pick cannot {}",
+                request.action.lower()
+            )));
+        }
+        check_request(request).map_err(PluginError::InvalidRequest)?;
+        self.state = Some(State {
+            robot: request.robot.clone(),
+            target: request.target.clone(),
+            grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
+            origin: None,
+            phase: Phase::Plan,
+            plan: None,
+            moves: 0,
+            regrasped: false,
+        });
+        Ok(())
+    }
+
+    fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
+        let state = self
+            .state
+            .as_mut()
+            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
+        if let Phase::Finished(status) = &state.phase {
+            return Ok(SkillCommand {
+                status: status.clone(),
+                ..SkillCommand::idle()
+            });
+        }
+        let cmd = match check_observation(obs) {
+            Ok(()) => state.tick(obs),
+            Err(e) => SkillCommand::failed(e),
+        };
+        if cmd.status != SkillStatus::Running {
+            state.phase = Phase::Finished(cmd.status.clone());
+        }
+        Ok(cmd)
+    }
+
+    fn end(&mut self) {
+        self.state = None;
+    }
+}
+
+impl State {
+    fn tick(&mut self, obs: &SkillObservation) -> SkillCommand {
+        let name = self.target.name.clone();
+        let origin = *self.origin.get_or_insert([obs.base[0], obs.base[1]]);
+        loop {
+            match &mut self.phase {
+                Phase::Plan => {
+                    if obs.gripper.holding.is_some() {
+                        return SkillCommand::failed("the gripper already holds something");
+                    }
+                    if let Some(plan) =
+                        plan_grasp(&self.robot, &self.target, obs.target.position, obs.base)
+                    {
+                        let motion = ArmMotion::new(
+                            obs.grasp_point,
+                            &obs.arm,
+                            vec![
+                                Waypoint::new(
+                                    [obs.grasp_point[0], obs.grasp_point[1], plan.pre[2]],
+                                    plan.pitch,
+                                    0.3,
+                                ),
+                                Waypoint::new(plan.pre, plan.pitch, 0.3),
+                                Waypoint::new(plan.grasp, plan.pitch, 0.08),
+                            ],
+                        );
+                        self.plan = Some(plan);
+                        self.phase = Phase::Reach(motion);
+                        continue;
+                    }
+                    if self.moves >= 2 {
+                        return SkillCommand::failed(format!("{name} is out of reach from here"));
+                    }
+                    let (robot, target, pos) = (&self.robot, &self.target, obs.target.position);
+                    let clearance = self.robot.base_radius + 0.03;
+                    let pose = choose_pose(
+                        self.grid.as_ref(),
+                        obs.base,
+                        origin,
+                        xy(pos),
+                        MAX_SHIFT,
+                        clearance,
+                        |b| plan_grasp(robot, target, pos, b).is_some(),
+                    );
+                    let Some(pose) = pose else {
+                        return SkillCommand::failed(format!(
+                            "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
+                        ));
+                    };
+                    self.moves += 1;
+                    self.phase = Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
+                }
+                Phase::Base(mv) => match mv.step(obs.base, &obs.lidar) {
+                    BaseStep::Moving(v) => {
+                        return SkillCommand {
+                            base: v,
+                            ..SkillCommand::idle()
+                        };
+                    }
+                    BaseStep::Arrived | BaseStep::Blocked => self.phase = Phase::Plan,
+                },
+                Phase::Reach(motion) => {
+                    // Track the object (it should not move, but if it does, follow it).
+                    if motion.remaining() == 1 {
+                        if let Some(plan) = &self.plan {
+                            if plan.approach == Approach::TopDown
+                                && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
+                            {
+                                let z = obs.target.position[2]
+                                    + self.target.half_extents[2]
+                                    + GRASP_GAP;
+                                motion.retarget_last([
+                                    obs.target.position[0],
+                                    obs.target.position[1],
+                                    z,
+                                ]);
+                            }
+                        }
+                    }
+                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
+                        MotionStep::Moving(q) => return arm(q),
+                        MotionStep::Arrived(q) => {
+                            self.phase = Phase::Close { ticks: 0 };
+                            return SkillCommand {
+                                gripper: GripperCommand::Close,
+                                ..arm(q)
+                            };
+                        }
+                        MotionStep::Unreachable => {
+                            return SkillCommand::failed(format!("the arm cannot reach {name}"));
+                        }
+                        MotionStep::Stalled => {
+                            return SkillCommand::failed(format!(
+                                "the arm stalled reaching for {name}"
+                            ));
+                        }
+                    }
+                }
+                Phase::Close { ticks } => {
+                    *ticks += 1;
+                    match obs.gripper.holding {
+                        Some(id) if id == self.target.id => {
+                            let Some(plan) = &self.plan else {
+                                return SkillCommand::failed("internal: no grasp plan");
+                            };
+                            let points = plan
+                                .lift
+                                .iter()
+                                .map(|p| Waypoint::new(*p, plan.pitch, 0.12))
+                                .collect();
+                            self.phase =
+                                Phase::Lift(ArmMotion::new(obs.grasp_point, &obs.arm, points));
+                            continue;
+                        }
+                        Some(_) => {
+                            return SkillCommand {
+                                gripper: GripperCommand::Open,
+                                ..SkillCommand::failed(format!(
+                                    "grasped something other than {name}"
+                                ))
+                            };
+                        }
+                        None if *ticks < 8 => return SkillCommand::idle(),
+                        None => {
+                            if self.regrasped {
+                                return SkillCommand {
+                                    gripper: GripperCommand::Open,
+                                    ..SkillCommand::failed(format!(
+                                        "the grasp did not take on {name}"
+                                    ))
+                                };
+                            }
+                            self.regrasped = true;
+                            // Re-grasp right at the surface.
+                            let Some(plan) = &mut self.plan else {
+                                return SkillCommand::failed("internal: no grasp plan");
+                            };
+                            let toward = [
+                                plan.grasp[0] - plan.pre[0],
+                                plan.grasp[1] - plan.pre[1],
+                                plan.grasp[2] - plan.pre[2],
+                            ];
+                            let n = (toward[0].powi(2) + toward[1].powi(2) + toward[2].powi(2))
+                                .sqrt()
+                                .max(1e-9);
+                            let closer = [
+                                plan.grasp[0] + toward[0] / n * GRASP_GAP,
+                                plan.grasp[1] + toward[1] / n * GRASP_GAP,
+                                plan.grasp[2] + toward[2] / n * GRASP_GAP,
+                            ];
+                            plan.grasp = closer;
+                            let motion = ArmMotion::new(
+                                obs.grasp_point,
+                                &obs.arm,
+                                vec![Waypoint::new(closer, plan.pitch, 0.05)],
+                            );
+                            self.phase = Phase::Reach(motion);
+                            return SkillCommand {
+                                gripper: GripperCommand::Open,
+                                ..SkillCommand::idle()
+                            };
+                        }
+                    }
+                }
+                Phase::Lift(motion) => {
+                    if obs.gripper.holding != Some(self.target.id) {
+                        return SkillCommand::failed(format!("lost {name} while lifting"));
+                    }
+                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
+                        MotionStep::Moving(q) => return arm(q),
+                        MotionStep::Arrived(q) => {
+                            return SkillCommand {
+                                status: SkillStatus::Done,
+                                ..arm(q)
+                            };
+                        }
+                        MotionStep::Unreachable | MotionStep::Stalled => {
+                            // Lifted as far as the arm goes: done if it is off its support.
+                            let rest = self.target.position[2];
+                            if obs.target.position[2] >= rest + 0.06 {
+                                return SkillCommand::done();
+                            }
+                            return SkillCommand::failed(format!("cannot lift {name}"));
+                        }
+                    }
+                }
+                Phase::Finished(status) => {
+                    return SkillCommand {
+                        status: status.clone(),
+                        ..SkillCommand::idle()
+                    };
+                }
+            }
+        }
+    }
+}
+
+fn arm(q: ik::Joints) -> SkillCommand {
+    SkillCommand {
+        arm: ArmCommand::Position(q),
+        ..SkillCommand::idle()
+    }
+}

@@ -1,0 +1,202 @@
+//! Small base adjustments for manipulation: choose a base pose on the line towards a point of
+//! interest (within a bounded shift) from which a manipulation is feasible, then turn and drive
+//! there slowly, watching the lidar.
+
+use crate::common::turn_rate;
+use crate::follow::min_range_in_sector;
+use crate::geom::{dist2, normalize2, wrap_angle};
+use crate::grid::InflatedGrid;
+use homie_plugin_api::Lidar;
+
+/// Distance step between candidate poses, m.
+const STEP: f64 = 0.02;
+
+/// Chooses the base pose nearest to the current one from which `feasible` holds: the current
+/// pose, then facing `poi` in place, then on the line towards (or away from) `poi`, facing it,
+/// at most `max_shift` from `origin` (the pose where the skill started). Candidates must keep
+/// `clearance` (m, obstacle surface to base centre) along the straight drive in `grid`.
+pub fn choose_pose(
+    grid: Option<&InflatedGrid>,
+    base: [f64; 3],
+    origin: [f64; 2],
+    poi: [f64; 2],
+    max_shift: f64,
+    clearance: f64,
+    mut feasible: impl FnMut([f64; 3]) -> bool,
+) -> Option<[f64; 3]> {
+    if feasible(base) {
+        return Some(base);
+    }
+    let p = [base[0], base[1]];
+    let u = normalize2([poi[0] - p[0], poi[1] - p[1]])?;
+    let yaw = u[1].atan2(u[0]);
+    let facing = [p[0], p[1], yaw];
+    if feasible(facing) {
+        return Some(facing);
+    }
+    let n = (max_shift / STEP).ceil() as i64 + 1;
+    for k in 1..=n {
+        for s in [k as f64 * STEP, -(k as f64) * STEP] {
+            let q = [p[0] + s * u[0], p[1] + s * u[1]];
+            if dist2(q, origin) > max_shift + 1e-9 || dist2(q, poi) < 0.2 {
+                continue;
+            }
+            if grid.is_some_and(|g| g.segment_clearance(p, q) < clearance) {
+                continue;
+            }
+            let pose = [q[0], q[1], yaw];
+            if feasible(pose) {
+                return Some(pose);
+            }
+        }
+    }
+    None
+}
+
+/// What a base move asks for this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BaseStep {
+    /// Command this `[v, ω]`.
+    Moving([f64; 2]),
+    /// The pose is reached.
+    Arrived,
+    /// The lidar shows an obstacle in the way.
+    Blocked,
+}
+
+/// Turn towards a pose's position, drive straight to it, then turn to its heading.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseMove {
+    goal: [f64; 3],
+    phase: u8,
+    base_radius: f64,
+    margin: f64,
+    speed: f64,
+}
+
+impl BaseMove {
+    /// A move to `goal` for a base of radius `base_radius`, stopping when an obstacle is closer
+    /// than `base_radius + margin` in the direction of travel.
+    pub fn new(goal: [f64; 3], base_radius: f64, margin: f64) -> Self {
+        BaseMove {
+            goal,
+            phase: 0,
+            base_radius,
+            margin,
+            speed: 0.25,
+        }
+    }
+
+    /// The goal pose.
+    pub fn goal(&self) -> [f64; 3] {
+        self.goal
+    }
+
+    /// One tick.
+    pub fn step(&mut self, pose: [f64; 3], lidar: &Lidar) -> BaseStep {
+        let p = [pose[0], pose[1]];
+        let g = [self.goal[0], self.goal[1]];
+        let d = dist2(p, g);
+        if self.phase == 0 {
+            if d < 0.01 {
+                self.phase = 2;
+            } else {
+                // Drive forwards or backwards, whichever needs less turning.
+                let dir = (g[1] - p[1]).atan2(g[0] - p[0]);
+                let fwd = wrap_angle(dir - pose[2]);
+                let back = wrap_angle(dir + std::f64::consts::PI - pose[2]);
+                let err = if fwd.abs() <= back.abs() { fwd } else { back };
+                if err.abs() < 0.02 {
+                    self.phase = 1;
+                } else {
+                    return BaseStep::Moving([0.0, turn_rate(err, 1.0)]);
+                }
+            }
+        }
+        if self.phase == 1 {
+            let heading = [pose[2].cos(), pose[2].sin()];
+            let s = (g[0] - p[0]) * heading[0] + (g[1] - p[1]) * heading[1];
+            if s.abs() < 0.01 || d < 0.01 {
+                self.phase = 2;
+            } else {
+                let v = (1.5 * s).clamp(-self.speed, self.speed);
+                let v = if v.abs() < 0.03 {
+                    0.03f64.copysign(s)
+                } else {
+                    v
+                };
+                let sector = if v > 0.0 { 0.0 } else { std::f64::consts::PI };
+                if min_range_in_sector(lidar, sector, 0.6) < self.base_radius + self.margin {
+                    return BaseStep::Blocked;
+                }
+                // Steer back onto the line to the goal.
+                let lateral = -(g[0] - p[0]) * heading[1] + (g[1] - p[1]) * heading[0];
+                let w = (3.0 * lateral * v.signum()).clamp(-0.3, 0.3);
+                return BaseStep::Moving([v, w]);
+            }
+        }
+        let err = wrap_angle(self.goal[2] - pose[2]);
+        if err.abs() < 0.02 {
+            BaseStep::Arrived
+        } else {
+            BaseStep::Moving([0.0, turn_rate(err, 1.0)])
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::integrate_unicycle;
+
+    fn free_lidar() -> Lidar {
+        Lidar {
+            angle_min: -3.14159,
+            angle_increment: 0.0349,
+            max_range: 5.0,
+            ranges: vec![5.0; 180],
+        }
+    }
+
+    #[test]
+    fn chooses_the_nearest_feasible_pose_on_the_line() {
+        let base = [0.0, 0.0, 1.0];
+        let poi = [2.0, 0.0];
+        // Feasible when within 1.0 m of the point and facing it.
+        let pose = choose_pose(None, base, [0.0, 0.0], poi, 1.2, 0.0, |p| {
+            dist2([p[0], p[1]], poi) <= 1.0 + 1e-9 && wrap_angle(p[2]).abs() < 1e-9
+        })
+        .expect("pose");
+        assert!((pose[0] - 1.0).abs() < 1e-9 && pose[1].abs() < 1e-12);
+        assert!(
+            choose_pose(None, base, [0.0, 0.0], poi, 0.6, 0.0, |p| dist2(
+                [p[0], p[1]],
+                poi
+            ) <= 1.0)
+            .is_none()
+        );
+    }
+
+    #[test]
+    fn base_move_reaches_pose() {
+        let mut m = BaseMove::new([1.0, 0.5, 0.3], 0.3, 0.03);
+        let mut pose = [0.0, 0.0, 0.0];
+        for _ in 0..600 {
+            match m.step(pose, &free_lidar()) {
+                BaseStep::Moving(c) => pose = integrate_unicycle(pose, c, 1.0 / 30.0),
+                BaseStep::Arrived => break,
+                BaseStep::Blocked => panic!("blocked"),
+            }
+        }
+        assert!(dist2([pose[0], pose[1]], [1.0, 0.5]) < 0.015, "{pose:?}");
+        assert!((pose[2] - 0.3).abs() < 0.03);
+    }
+
+    #[test]
+    fn base_move_stops_for_obstacles() {
+        let mut lidar = free_lidar();
+        lidar.ranges[90] = 0.31;
+        let mut m = BaseMove::new([1.0, 0.0, 0.0], 0.3, 0.03);
+        assert_eq!(m.step([0.0, 0.0, 0.0], &lidar), BaseStep::Blocked);
+    }
+}
