@@ -256,7 +256,11 @@ pub enum GripperCommand {
     Keep,
     /// Open: releases a held object or handle.
     Open,
-    /// Close: grasps the nearest graspable object or handle within the grasp radius.
+    /// Close: when the gripper was open, grasps the nearest graspable object whose surface is
+    /// within the grasp radius of the grasp point; if there is none, the nearest handle within
+    /// it. A held object keeps its pose relative to the gripper frame: origin at the grasp
+    /// point, rotated about z by the base yaw plus the shoulder yaw (`arm[1]`), no pitch. Closing
+    /// an already closed gripper does nothing (open it first to grasp again).
     Close,
 }
 

@@ -51,6 +51,22 @@ pub fn front_normal(joint: &JointInfo, handle: [f64; 3]) -> Option<[f64; 2]> {
     }
 }
 
+/// Where the handle is with the joint at its lower (closed) limit: the furniture's front.
+pub fn closed_handle(joint: &JointInfo) -> [f64; 3] {
+    let back = joint.lower - joint.position;
+    match joint.kind {
+        JointKind::Revolute => match geom::normalize3(joint.axis) {
+            Some(axis) => geom::rotate_about(joint.handle, joint.anchor, axis, back),
+            None => joint.handle,
+        },
+        JointKind::Prismatic => [
+            joint.handle[0] + joint.axis[0] * back,
+            joint.handle[1] + joint.axis[1] * back,
+            joint.handle[2] + joint.axis[2] * back,
+        ],
+    }
+}
+
 /// Horizontal radius of a door's swing (hinge axis to handle), m.
 pub fn swing_radius(joint: &JointInfo, handle: [f64; 3]) -> f64 {
     dist2(xy(joint.anchor), xy(handle))
@@ -78,7 +94,7 @@ pub fn articulation_stand_point(
             let mid = 0.5 * (joint.lower + open);
             let h = geom::rotate_about(handle, joint.anchor, axis, mid - joint.position);
             let dir = normalize2([h[0] - joint.anchor[0], h[1] - joint.anchor[1]])?;
-            let r = swing_radius(joint, handle) + base_radius + 0.1;
+            let r = swing_radius(joint, handle) + base_radius + 0.25;
             Some([joint.anchor[0] + dir[0] * r, joint.anchor[1] + dir[1] * r])
         }
     }
@@ -88,9 +104,10 @@ pub fn articulation_stand_point(
 /// [`crate::astar::search`]), cheapest preference first. `band` is the range of footprint
 /// distances accepted for objects and furniture.
 ///
-/// - Rooms: every free cell inside the rectangle shrunk by `room_margin`, the cost growing with
+/// - Rooms: every free cell inside the rectangle shrunk by `room_margin`, the cost growing
+///   steeply with the distance to the room's centre (so the centre is preferred).
 ///   the distance to the room's centre.
-/// - Targets with a joint: cells in the band, cheapest in front of the handle near
+/// - Targets with a joint: cells in the band, cheapest in front of the (closed) handle near
 ///   [`articulation_stand_point`]; cells behind the front or inside a door's swing cost extra.
 /// - Objects: cells in the band, cheaper the closer they are (least reach across the support).
 /// - Furniture: cells in the band, cheaper the closer they are.
@@ -111,10 +128,12 @@ pub fn standing_goals(
     };
     let (x0, y0) = grid.cell_of([center[0] - reach, center[1] - reach]);
     let (x1, y1) = grid.cell_of([center[0] + reach, center[1] + reach]);
+    // The front is judged with the joint closed: an open door's outer face points sideways.
     let art = target.joint.as_ref().and_then(|j| {
-        let n = front_normal(j, j.handle)?;
+        let hp = closed_handle(j);
+        let n = front_normal(j, hp)?;
         let stand = articulation_stand_point(j, j.handle, base_radius)?;
-        Some((j, n, stand))
+        Some((j, hp, n, stand))
     });
     for y in y0.max(0)..=y1.min(h as i64 - 1) {
         for x in x0.max(0)..=x1.min(w as i64 - 1) {
@@ -128,7 +147,7 @@ pub fn standing_goals(
                     if !inside_rect(target, p, room_margin) {
                         continue;
                     }
-                    0.5 * dist2(p, center)
+                    2.0 * dist2(p, center)
                 }
                 _ => {
                     let d = footprint_distance(target, p);
@@ -136,8 +155,8 @@ pub fn standing_goals(
                         continue;
                     }
                     match art {
-                        Some((j, n, stand)) => {
-                            let hp = xy(j.handle);
+                        Some((j, hp, n, stand)) => {
+                            let hp = xy(hp);
                             let ahead = (p[0] - hp[0]) * n[0] + (p[1] - hp[1]) * n[1];
                             let mut c = 2.0 * dist2(p, stand);
                             if ahead < 0.2 {

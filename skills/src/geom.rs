@@ -100,7 +100,7 @@ pub fn box_support(yaw: f64, half: [f64; 2], dir: [f64; 2]) -> f64 {
 /// (right-handed). Returns `p` unchanged when the axis is degenerate.
 pub fn rotate_about(p: [f64; 3], anchor: [f64; 3], axis: [f64; 3], angle: f64) -> [f64; 3] {
     let axis = Vector3::new(axis[0], axis[1], axis[2]);
-    if !(axis.norm() > 1e-9) {
+    if axis.norm().is_nan() || axis.norm() <= 1e-9 {
         return p;
     }
     let rot = Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle);

@@ -51,7 +51,7 @@ pub fn solve_at_lift(arm: &ArmSpec, p: [f64; 3], pitch: f64, lift: f64) -> Vec<J
         let wz = p[2] - sh[2] - l3 * sp;
         let d2 = wr * wr + wz * wz;
         let c3 = (d2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-        if !(c3.abs() <= 1.0 + EPS) {
+        if c3.is_nan() || c3.abs() > 1.0 + EPS {
             continue;
         }
         let base_q3 = c3.clamp(-1.0, 1.0).acos();
@@ -120,6 +120,46 @@ pub fn solve_near(
         }
     }
     None
+}
+
+/// Solves for the configuration that the arm can reach from `q` fastest, for tracking a point
+/// that moves a little every tick: lifts within one tick's travel of the current one and
+/// pitches near `pitch` are tried, and the solution needing the fewest ticks at the joints'
+/// speed limits (each `dt` long) wins. `None` when no solution is within `max_ticks`.
+pub fn solve_tracking(
+    arm: &ArmSpec,
+    p: [f64; 3],
+    pitch: f64,
+    q: &Joints,
+    dt: f64,
+    max_ticks: f64,
+) -> Option<(Joints, f64)> {
+    let ls = arm.limits[0].max_velocity * dt * 0.9;
+    let lifts = [q[0], q[0] - 0.5 * ls, q[0] + 0.5 * ls, q[0] - ls, q[0] + ls];
+    let offsets = [0.0, -0.05, 0.05, -0.1, 0.1, -0.2, 0.2, -0.3, 0.3];
+    let ticks = |s: &Joints| {
+        s.iter()
+            .zip(q)
+            .zip(&arm.limits)
+            .map(|((a, b), l)| (a - b).abs() / (l.max_velocity * dt).max(1e-9))
+            .fold(0.0, f64::max)
+    };
+    let mut best: Option<(f64, Joints, f64)> = None;
+    for &lift in &lifts {
+        let lift = lift.clamp(arm.limits[0].lower, arm.limits[0].upper);
+        for &off in &offsets {
+            let ph = pitch + off;
+            for s in solve_at_lift(arm, p, ph, lift) {
+                // Small preference for keeping the pitch.
+                let cost = ticks(&s) + 0.5 * off.abs();
+                if best.as_ref().is_none_or(|(c, _, _)| cost < *c) {
+                    best = Some((cost, s, ph));
+                }
+            }
+        }
+    }
+    best.filter(|(c, _, _)| *c <= max_ticks)
+        .map(|(_, s, ph)| (s, ph))
 }
 
 /// Tries the pitches in order and returns the first solution with the pitch it used.

@@ -4,8 +4,9 @@
 //! A reference point advances along the segments only while the measured grasp point keeps up
 //! with it, the gripper pitch is interpolated along each segment, and the torso lift moves
 //! towards the lift planned for the segment's end no faster than it can follow, the other joints
-//! compensating. Targets are transformed into the base frame predicted for the end of the tick,
-//! so the arm tracks world points while the base moves.
+//! compensating. Via points that cannot be solved at all are skipped. Targets are transformed
+//! into the base frame predicted for the end of the tick, so the arm tracks world points while
+//! the base moves.
 
 use crate::geom::{dist3, move_toward};
 use crate::ik::{self, Joints};
@@ -140,6 +141,11 @@ impl ArmMotion {
         let target_local = world_to_base(base, target.point);
         if self.seg_lift.is_none() {
             self.seg_lift = ik::solve(arm, target_local, target.pitch, None).map(|s| s[0]);
+            if self.seg_lift.is_none() && self.waypoints.len() > 1 {
+                // An unreachable via point is skipped.
+                self.waypoints.pop_front();
+                return self.step(arm, base, q, grasp);
+            }
         }
         if self.jumping {
             // Joint-space move straight to the segment's end.

@@ -255,12 +255,16 @@ impl State {
         Ok(Some(self.smooth(points)))
     }
 
-    /// Without a joint every side is fine; with one, the base should be in front of the handle.
+    /// Without a joint every side is fine; with one, the base should be in front of the handle
+    /// (judged with the joint closed).
     fn is_preferred_side(&self, p: [f64; 2]) -> bool {
         match &self.target.joint {
             None => true,
-            Some(j) => crate::approach::front_normal(j, j.handle)
-                .is_some_and(|n| (p[0] - j.handle[0]) * n[0] + (p[1] - j.handle[1]) * n[1] >= 0.2),
+            Some(j) => {
+                let h = crate::approach::closed_handle(j);
+                crate::approach::front_normal(j, h)
+                    .is_some_and(|n| (p[0] - h[0]) * n[0] + (p[1] - h[1]) * n[1] >= 0.2)
+            }
         }
     }
 

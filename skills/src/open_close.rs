@@ -15,7 +15,7 @@
 use crate::approach::{front_normal, swing_radius};
 use crate::common::{check_observation, check_request, info, turn_rate};
 use crate::follow::min_range_in_sector;
-use crate::geom::{self, bearing, dist2, integrate_unicycle, normalize3, rotate_about, xy};
+use crate::geom::{self, bearing, dist2, dist3, integrate_unicycle, normalize3, rotate_about, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
 use crate::motion::{ArmMotion, MotionStep, Waypoint};
@@ -28,10 +28,10 @@ use homie_plugin_api::{
 
 /// Distance of the pre-grasp point out from the handle, m.
 pub const PRE_GRASP: f64 = 0.10;
-/// Hinge rotation per tick while operating a door, rad.
-pub const DOOR_STEP: f64 = 0.012;
-/// Slide per tick while operating a drawer, m.
-pub const DRAWER_STEP: f64 = 0.006;
+/// How far ahead of the handle, along the joint's path, the grasp point leads while operating
+/// a door or drawer, m: the host's spring pulls the handle towards the grasp point, so the lead
+/// sets the speed, and it stays well inside the grasp radius.
+pub const LEAD: f64 = 0.035;
 /// Ticks without joint progress before failing (3 s).
 const NO_PROGRESS_TICKS: u32 = 90;
 /// Pitches tried for the handle, horizontal first.
@@ -94,9 +94,20 @@ enum Phase {
     Plan,
     Base(BaseMove),
     Reach(ArmMotion),
-    Grasp { ticks: u32 },
+    Grasp {
+        ticks: u32,
+    },
     Operate,
-    Release { ticks: u32 },
+    /// Holding the handle still at the goal until the door or drawer stops moving.
+    Settle {
+        ticks: u32,
+        still: u32,
+        last: f64,
+        hold: [f64; 3],
+    },
+    Release {
+        ticks: u32,
+    },
     Retract(ArmMotion),
     Finished(SkillStatus),
 }
@@ -195,8 +206,8 @@ pub fn goal_position(joint: &JointInfo, opening: bool) -> f64 {
     }
 }
 
-/// The handle target one step along the joint's path from the current handle position `handle`
-/// at joint position `position`, towards `goal`.
+/// The handle target [`LEAD`] along the joint's path from the current handle position `handle`
+/// at joint position `position`, towards `goal` (and a little past it, never past a limit).
 pub fn next_handle_target(
     joint: &JointInfo,
     handle: [f64; 3],
@@ -204,17 +215,13 @@ pub fn next_handle_target(
     goal: f64,
 ) -> [f64; 3] {
     let step = match joint.kind {
-        JointKind::Revolute => DOOR_STEP,
-        JointKind::Prismatic => DRAWER_STEP,
+        JointKind::Revolute => LEAD / crate::approach::swing_radius(joint, handle).max(0.2),
+        JointKind::Prismatic => LEAD,
     };
     let want = goal - position;
-    let limited = (position + want.clamp(-step, step)).clamp(joint.lower, joint.upper) - position;
     // Aim a little past the goal so the spring-pulled handle gets there.
-    let delta = if want.abs() < step {
-        want + 0.3 * step.copysign(want)
-    } else {
-        limited
-    };
+    let wanted = want + (0.3 * step).copysign(want);
+    let delta = (position + wanted.clamp(-step, step)).clamp(joint.lower, joint.upper) - position;
     match joint.kind {
         JointKind::Revolute => rotate_about(handle, joint.anchor, joint.axis, delta),
         JointKind::Prismatic => [
@@ -361,6 +368,14 @@ impl State {
                         self.stuck_ticks = 0;
                         continue;
                     }
+                    if obs.gripper.holding.is_some() {
+                        return SkillCommand {
+                            gripper: GripperCommand::Open,
+                            ..SkillCommand::failed(format!(
+                                "the gripper closed on an object next to the handle of {name}"
+                            ))
+                        };
+                    }
                     if *ticks < 8 {
                         return SkillCommand::idle();
                     }
@@ -386,11 +401,13 @@ impl State {
                         continue;
                     }
                     if self.done(position) {
-                        self.phase = Phase::Release { ticks: 0 };
-                        return SkillCommand {
-                            gripper: GripperCommand::Open,
-                            ..SkillCommand::idle()
+                        self.phase = Phase::Settle {
+                            ticks: 0,
+                            still: 0,
+                            last: position,
+                            hold: handle,
                         };
+                        continue;
                     }
                     let progress = if self.opening {
                         position - self.best
@@ -408,14 +425,69 @@ impl State {
                     }
                     return self.operate(obs, handle, position);
                 }
+                Phase::Settle {
+                    ticks,
+                    still,
+                    last,
+                    hold,
+                } => {
+                    if obs.gripper.handle != Some(self.target.id) {
+                        // Let go early (or lost): judge by where the joint is.
+                        self.phase = Phase::Release { ticks: 0 };
+                        continue;
+                    }
+                    *ticks += 1;
+                    *still = if (position - *last).abs() < 1e-3 {
+                        *still + 1
+                    } else {
+                        0
+                    };
+                    *last = position;
+                    let hold = *hold;
+                    let settled = *still >= 6 && dist3(handle, obs.grasp_point) < 0.015;
+                    let slipped = if self.opening {
+                        position < self.goal - 0.05
+                    } else {
+                        position > self.goal + 0.05
+                    };
+                    if slipped {
+                        self.phase = Phase::Operate;
+                        continue;
+                    }
+                    if settled || *ticks > 60 {
+                        self.phase = Phase::Release { ticks: 0 };
+                        return SkillCommand {
+                            gripper: GripperCommand::Open,
+                            ..SkillCommand::idle()
+                        };
+                    }
+                    let local = world_to_base(obs.base, hold);
+                    let dt = 1.0 / CONTROL_HZ as f64;
+                    return match ik::solve_tracking(
+                        &self.robot.arm,
+                        local,
+                        self.pitch,
+                        &obs.arm,
+                        dt,
+                        3.0,
+                    ) {
+                        Some((q, p)) => {
+                            self.pitch = p;
+                            arm(q)
+                        }
+                        None => SkillCommand::idle(),
+                    };
+                }
                 Phase::Release { ticks } => {
                     *ticks += 1;
                     if obs.gripper.handle.is_none() || *ticks > 5 {
-                        // Pull the hand back towards the base.
+                        // Move the hand out, away from the door's or drawer's front as it is
+                        // now (towards the base it could push a door that swung past it).
                         let g = obs.grasp_point;
-                        let d = geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]])
+                        let d = front_normal(&self.joint, handle)
+                            .or_else(|| geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]]))
                             .unwrap_or([0.0, 0.0]);
-                        let back = [g[0] + d[0] * 0.15, g[1] + d[1] * 0.15, g[2]];
+                        let back = [g[0] + d[0] * 0.12, g[1] + d[1] * 0.12, g[2]];
                         let pitch = ik::gripper_pitch(&obs.arm);
                         self.phase = Phase::Retract(ArmMotion::new(
                             g,
@@ -449,21 +521,27 @@ impl State {
     fn operate(&mut self, obs: &SkillObservation, handle: [f64; 3], position: f64) -> SkillCommand {
         let r = self.robot.base_radius;
         let target = next_handle_target(&self.joint, handle, position, self.goal);
+        let door = self.joint.kind == JointKind::Revolute;
         // Base: keep the handle at a comfortable distance and bearing, away from the door.
         let d = dist2(xy(obs.base), xy(target));
         let b = bearing(obs.base, xy(target));
-        let mut v: f64 = if d < 0.5 {
+        let (near, far) = if self.opening {
+            (0.55, 0.9)
+        } else {
+            (0.55, 0.8)
+        };
+        let mut v: f64 = if d < near {
             -0.15
-        } else if d > 0.85 {
+        } else if d > far {
             0.08
         } else {
             0.0
         };
-        let front = min_range_in_sector(&obs.lidar, 0.0, 1.2);
-        if self.joint.kind == JointKind::Revolute && front < r + 0.08 {
+        if door && self.opening && min_range_in_sector(&obs.lidar, 0.0, 1.2) < r + 0.08 {
+            // The door swings towards the base.
             v = -0.12;
         }
-        if v > 0.0 && self.joint.kind == JointKind::Revolute {
+        if v > 0.0 && door && self.opening {
             let next = integrate_unicycle(obs.base, [v, 0.0], 0.5);
             if dist2(xy(next), xy(self.joint.anchor)) < swing_radius(&self.joint, handle) + r + 0.03
             {
@@ -484,35 +562,21 @@ impl State {
         let base_cmd = [v, w];
         let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
         let arm_spec = &self.robot.arm;
-        let solve = |p: [f64; 3], pitch: f64| {
+        let dt = 1.0 / CONTROL_HZ as f64;
+        let solve = |p: [f64; 3]| {
             let local = world_to_base(predicted, p);
-            ik::solve_near(arm_spec, local, pitch, obs.arm[0], &obs.arm)
+            ik::solve_tracking(arm_spec, local, self.pitch, &obs.arm, dt, 3.0)
         };
-        let pitch = self.pitch;
-        let q = solve(target, pitch)
-            .map(|q| (q, pitch))
-            .or_else(|| {
-                PITCHES
-                    .iter()
-                    .find_map(|&p| solve(target, p).map(|q| (q, p)))
-            })
-            .or_else(|| solve(handle, pitch).map(|q| (q, pitch)));
+        // Follow the path; if the next point is not trackable, at least hold the handle.
+        let q = solve(target).or_else(|| solve(handle));
         match q {
             Some((q, p)) => {
                 self.stuck_ticks = 0;
-                // Only switch pitch by small amounts: a jump would swing the hand off the handle.
-                if (p - pitch).abs() <= 0.31 {
-                    self.pitch = p;
-                    SkillCommand {
-                        base: base_cmd,
-                        arm: ArmCommand::Position(q),
-                        ..SkillCommand::idle()
-                    }
-                } else {
-                    SkillCommand {
-                        base: base_cmd,
-                        ..SkillCommand::idle()
-                    }
+                self.pitch = p;
+                SkillCommand {
+                    base: base_cmd,
+                    arm: ArmCommand::Position(q),
+                    ..SkillCommand::idle()
                 }
             }
             None => {

@@ -3,10 +3,13 @@
 //! The grasp is planned from the object's box and its support: top-down (pitch −π/2, grasp
 //! point just above the object's top) when the support's clearance leaves room for the hand
 //! above the object, otherwise horizontal from the robot's side (grasp point just before the
-//! object's side facing the shoulder). A pre-grasp point 0.12 m back along the approach comes
-//! first. When no grasp is reachable from the current base pose the base turns to face the
-//! object and drives along the line to it (at most 0.6 m in all, watching the lidar). The arm
-//! moves in straight Cartesian segments: to the pre-grasp height next to the body, to the
+//! object's side facing the shoulder). The host judges the lift after it has returned the arm
+//! to rest, so the grasp also keeps the object's bottom high enough below the rest pose's grasp
+//! point: a tall object on a high surface is taken low on its side rather than from above.
+//! A pre-grasp point 0.12 m back along the approach comes first. When no grasp is reachable
+//! from the current base pose the base turns to face the object and drives along the line to
+//! it (at most 0.6 m in all, watching the lidar) before a less preferred approach is tried. The
+//! arm moves in straight Cartesian segments: to the pre-grasp height next to the body, to the
 //! pre-grasp, slowly onto the grasp point; then the gripper closes, the hold is checked
 //! (`gripper.holding == target`), one closer re-grasp is tried if it did not take, and the
 //! object is lifted 0.15 m — from inside a container first a little up, then back out
@@ -68,19 +71,66 @@ pub fn plan_grasp(
     position: [f64; 3],
     base: [f64; 3],
 ) -> Option<GraspPlan> {
+    approach_tiers(robot, target)
+        .iter()
+        .find_map(|tier| plan_grasp_with(robot, target, position, base, tier))
+}
+
+/// The approaches to try, in tiers of preference: top-down alone first when the support's
+/// clearance allows it (the base moves before the gripper falls back to another approach),
+/// then horizontal.
+///
+/// Top-down also needs the object to stay lifted when the host returns the arm to rest after
+/// the attempt (the host judges the lift then): held from above, the object hangs its whole
+/// height below the grasp point, which at rest may be lower than where it rested.
+pub fn approach_tiers(robot: &RobotSpec, target: &TargetInfo) -> Vec<Vec<Approach>> {
+    let half = target.half_extents;
+    let top_down_fits = target
+        .support
+        .as_ref()
+        .is_none_or(|s| s.clearance >= 2.0 * half[2] + TOP_DOWN_CLEARANCE)
+        && 2.0 * half[2] + GRASP_GAP <= hang_limit(robot, target, target.position);
+    if top_down_fits {
+        vec![vec![Approach::TopDown], vec![Approach::Horizontal]]
+    } else {
+        vec![vec![Approach::Horizontal]]
+    }
+}
+
+/// Margin of the lift at rest above the host's threshold, m.
+const REST_MARGIN: f64 = 0.015;
+
+/// How far below the grasp point the object's bottom may hang for the object to stay lifted by
+/// [`LIFTED`] above its support with the arm at rest.
+pub fn hang_limit(robot: &RobotSpec, target: &TargetInfo, position: [f64; 3]) -> f64 {
+    let rest_z = robot.arm.forward(&robot.arm.rest)[2];
+    let support_z = target
+        .support
+        .as_ref()
+        .map_or(position[2] - target.half_extents[2], |s| s.center[2]);
+    rest_z - support_z - LIFTED - REST_MARGIN
+}
+
+/// The rise of the object's bottom the host counts as lifted, m.
+pub const LIFTED: f64 = 0.05;
+
+/// Plans a grasp using only the given approaches.
+pub fn plan_grasp_with(
+    robot: &RobotSpec,
+    target: &TargetInfo,
+    position: [f64; 3],
+    base: [f64; 3],
+    allowed: &[Approach],
+) -> Option<GraspPlan> {
     let half = target.half_extents;
     let support_z = target
         .support
         .as_ref()
         .map_or(position[2] - half[2], |s| s.center[2]);
-    let top_down_fits = target
-        .support
-        .as_ref()
-        .is_none_or(|s| s.clearance >= 2.0 * half[2] + TOP_DOWN_CLEARANCE);
     let inside = target.support.as_ref().is_some_and(|s| s.inside);
     let shoulder = base_to_world(base, robot.arm.shoulder);
     let mut candidates = Vec::new();
-    if top_down_fits {
+    if allowed.contains(&Approach::TopDown) {
         let grasp = [position[0], position[1], position[2] + half[2] + GRASP_GAP];
         let pre = [grasp[0], grasp[1], grasp[2] + PRE_GRASP];
         let lift = vec![[grasp[0], grasp[1], grasp[2] + LIFT]];
@@ -94,9 +144,15 @@ pub fn plan_grasp(
             });
         }
     }
-    if let Some(u) = normalize2([position[0] - shoulder[0], position[1] - shoulder[1]]) {
+    let horizontal = allowed.contains(&Approach::Horizontal);
+    if let Some(u) =
+        normalize2([position[0] - shoulder[0], position[1] - shoulder[1]]).filter(|_| horizontal)
+    {
         let reach = box_support(target.yaw, [half[0], half[1]], u) + GRASP_GAP;
-        let z = position[2].max(support_z + 0.03);
+        // Low on the object's side, so it still hangs high enough with the arm at rest.
+        let bottom = position[2] - half[2];
+        let z = (bottom + half[2].min(hang_limit(robot, target, position)).max(0.02))
+            .max(support_z + 0.02);
         let grasp = [position[0] - u[0] * reach, position[1] - u[1] * reach, z];
         let pre = [grasp[0] - u[0] * PRE_GRASP, grasp[1] - u[1] * PRE_GRASP, z];
         let lift = if inside {
@@ -143,7 +199,7 @@ fn retract_distance(target: &TargetInfo, position: [f64; 3], u: [f64; 2]) -> f64
         }
     };
     let t = exit(l[0], d[0], s.half_size[0]).min(exit(l[1], d[1], s.half_size[1]));
-    (t.max(0.0) + r + 0.08).min(0.6)
+    (t.max(0.0) + r + 0.15).min(0.7)
 }
 
 fn reachable(robot: &RobotSpec, base: [f64; 3], plan: &GraspPlan) -> bool {
@@ -251,47 +307,69 @@ impl State {
                     if obs.gripper.holding.is_some() {
                         return SkillCommand::failed("the gripper already holds something");
                     }
-                    if let Some(plan) =
-                        plan_grasp(&self.robot, &self.target, obs.target.position, obs.base)
-                    {
-                        let motion = ArmMotion::new(
-                            obs.grasp_point,
-                            &obs.arm,
-                            vec![
-                                Waypoint::new(
-                                    [obs.grasp_point[0], obs.grasp_point[1], plan.pre[2]],
-                                    plan.pitch,
-                                    0.3,
-                                ),
-                                Waypoint::new(plan.pre, plan.pitch, 0.3),
-                                Waypoint::new(plan.grasp, plan.pitch, 0.08),
-                            ],
+                    let pos = obs.target.position;
+                    let tiers = approach_tiers(&self.robot, &self.target);
+                    let mut chosen = None;
+                    for tier in &tiers {
+                        if let Some(plan) =
+                            plan_grasp_with(&self.robot, &self.target, pos, obs.base, tier)
+                        {
+                            chosen = Some(Ok(plan));
+                            break;
+                        }
+                        if self.moves >= 2 {
+                            continue;
+                        }
+                        let (robot, target) = (&self.robot, &self.target);
+                        let clearance = self.robot.base_radius + 0.03;
+                        let pose = choose_pose(
+                            self.grid.as_ref(),
+                            obs.base,
+                            origin,
+                            xy(pos),
+                            MAX_SHIFT,
+                            clearance,
+                            |b| plan_grasp_with(robot, target, pos, b, tier).is_some(),
                         );
-                        self.plan = Some(plan);
-                        self.phase = Phase::Reach(motion);
-                        continue;
+                        if let Some(pose) = pose {
+                            chosen = Some(Err(pose));
+                            break;
+                        }
                     }
-                    if self.moves >= 2 {
-                        return SkillCommand::failed(format!("{name} is out of reach from here"));
+                    match chosen {
+                        Some(Ok(plan)) => {
+                            let motion = ArmMotion::new(
+                                obs.grasp_point,
+                                &obs.arm,
+                                vec![
+                                    Waypoint::new(
+                                        [obs.grasp_point[0], obs.grasp_point[1], plan.pre[2]],
+                                        plan.pitch,
+                                        0.3,
+                                    ),
+                                    Waypoint::new(plan.pre, plan.pitch, 0.3),
+                                    Waypoint::new(plan.grasp, plan.pitch, 0.08),
+                                ],
+                            );
+                            self.plan = Some(plan);
+                            self.phase = Phase::Reach(motion);
+                        }
+                        Some(Err(pose)) => {
+                            self.moves += 1;
+                            self.phase =
+                                Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
+                        }
+                        None if self.moves >= 2 => {
+                            return SkillCommand::failed(format!(
+                                "{name} is out of reach from here"
+                            ));
+                        }
+                        None => {
+                            return SkillCommand::failed(format!(
+                                "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
+                            ));
+                        }
                     }
-                    let (robot, target, pos) = (&self.robot, &self.target, obs.target.position);
-                    let clearance = self.robot.base_radius + 0.03;
-                    let pose = choose_pose(
-                        self.grid.as_ref(),
-                        obs.base,
-                        origin,
-                        xy(pos),
-                        MAX_SHIFT,
-                        clearance,
-                        |b| plan_grasp(robot, target, pos, b).is_some(),
-                    );
-                    let Some(pose) = pose else {
-                        return SkillCommand::failed(format!(
-                            "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
-                        ));
-                    };
-                    self.moves += 1;
-                    self.phase = Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
                 }
                 Phase::Base(mv) => match mv.step(obs.base, &obs.lidar) {
                     BaseStep::Moving(v) => {
@@ -304,24 +382,25 @@ impl State {
                 },
                 Phase::Reach(motion) => {
                     // Track the object (it should not move, but if it does, follow it).
-                    if motion.remaining() == 1 {
-                        if let Some(plan) = &self.plan {
-                            if plan.approach == Approach::TopDown
-                                && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
-                            {
-                                let z = obs.target.position[2]
-                                    + self.target.half_extents[2]
-                                    + GRASP_GAP;
-                                motion.retarget_last([
-                                    obs.target.position[0],
-                                    obs.target.position[1],
-                                    z,
-                                ]);
-                            }
-                        }
+                    let follow = self.plan.as_ref().is_some_and(|plan| {
+                        plan.approach == Approach::TopDown
+                            && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
+                    });
+                    if motion.remaining() == 1 && follow {
+                        let p = obs.target.position;
+                        let z = p[2] + self.target.half_extents[2] + GRASP_GAP;
+                        motion.retarget_last([p[0], p[1], z]);
                     }
                     match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
-                        MotionStep::Moving(q) => return arm(q),
+                        MotionStep::Moving(q) => {
+                            // A gripper left closed must open before it can close on the object.
+                            let gripper = if obs.gripper.closed {
+                                GripperCommand::Open
+                            } else {
+                                GripperCommand::Keep
+                            };
+                            return SkillCommand { gripper, ..arm(q) };
+                        }
                         MotionStep::Arrived(q) => {
                             self.phase = Phase::Close { ticks: 0 };
                             return SkillCommand {

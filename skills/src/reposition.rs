@@ -34,6 +34,10 @@ pub fn choose_pose(
     if feasible(facing) {
         return Some(facing);
     }
+    // Where the base already stands closer to an obstacle than `clearance`, the drive may keep
+    // that (smaller) clearance, but the candidate itself must have the full one.
+    let start_clearance = grid.map_or(f64::INFINITY, |g| g.clearance_at(p));
+    let path_clearance = clearance.min(start_clearance - 0.005);
     let n = (max_shift / STEP).ceil() as i64 + 1;
     for k in 1..=n {
         for s in [k as f64 * STEP, -(k as f64) * STEP] {
@@ -41,10 +45,52 @@ pub fn choose_pose(
             if dist2(q, origin) > max_shift + 1e-9 || dist2(q, poi) < 0.2 {
                 continue;
             }
-            if grid.is_some_and(|g| g.segment_clearance(p, q) < clearance) {
+            if grid.is_some_and(|g| {
+                g.clearance_at(q) < clearance || g.segment_clearance(p, q) < path_clearance
+            }) {
                 continue;
             }
             let pose = [q[0], q[1], yaw];
+            if feasible(pose) {
+                return Some(pose);
+            }
+        }
+    }
+    None
+}
+
+/// Like [`choose_pose`], then also sideways: positions in twelve directions around the base
+/// (nearest first, 5 cm apart, at most `max_shift` from `origin`), each facing `poi`.
+pub fn choose_pose_around(
+    grid: Option<&InflatedGrid>,
+    base: [f64; 3],
+    origin: [f64; 2],
+    poi: [f64; 2],
+    max_shift: f64,
+    clearance: f64,
+    mut feasible: impl FnMut([f64; 3]) -> bool,
+) -> Option<[f64; 3]> {
+    if let Some(pose) = choose_pose(grid, base, origin, poi, max_shift, clearance, &mut feasible) {
+        return Some(pose);
+    }
+    let p = [base[0], base[1]];
+    let start_clearance = grid.map_or(f64::INFINITY, |g| g.clearance_at(p));
+    let path_clearance = clearance.min(start_clearance - 0.005);
+    let n = (max_shift / 0.05).floor() as i64;
+    for k in 2..=n {
+        let s = k as f64 * 0.05;
+        for d in 0..12 {
+            let a = d as f64 * std::f64::consts::PI / 6.0;
+            let q = [p[0] + s * a.cos(), p[1] + s * a.sin()];
+            if dist2(q, origin) > max_shift + 1e-9 || dist2(q, poi) < 0.2 {
+                continue;
+            }
+            if grid.is_some_and(|g| {
+                g.clearance_at(q) < clearance || g.segment_clearance(p, q) < path_clearance
+            }) {
+                continue;
+            }
+            let pose = [q[0], q[1], (poi[1] - q[1]).atan2(poi[0] - q[0])];
             if feasible(pose) {
                 return Some(pose);
             }
@@ -151,8 +197,8 @@ mod tests {
 
     fn free_lidar() -> Lidar {
         Lidar {
-            angle_min: -3.14159,
-            angle_increment: 0.0349,
+            angle_min: -std::f64::consts::PI,
+            angle_increment: std::f64::consts::PI / 90.0,
             max_range: 5.0,
             ranges: vec![5.0; 180],
         }

@@ -4,16 +4,21 @@
 //! It integrates the base as a unicycle at the control rate (four sub-steps per tick; a
 //! sub-step that would bring the base circle into an occupied cell or a door panel is rejected,
 //! rotation alone still allowed), moves the arm towards position targets at the joints' speed
-//! limits, computes the grasp point by [`ArmSpec::points`], implements the magic grasp (objects
-//! within the grasp radius of the grasp point are held rigidly in the gripper frame; handles
-//! within it are grasped and the joint follows the projection of the grasp point onto its
-//! path), drops released objects onto the highest surface below them, ray-casts a planar lidar
-//! against the grid and the door panels, and produces [`SkillObservation`]s. It also keeps
-//! statistics the tests assert on: arm points inside solid boxes, rejected base motions, lost
-//! holds, released objects' drop heights.
+//! limits, computes the grasp point by [`ArmSpec::points`], implements the magic grasp (on
+//! Close, an object whose box is within the grasp radius of the grasp point is held rigidly in a
+//! frame that turns with the gripper's yaw, or also with its pitch when [`Sim::held_pitches`]
+//! is set; else a handle within the radius is grasped and the joint follows the projection of
+//! the grasp point onto its path with a first-order lag, like a stiff spring with damping, and
+//! the hold is lost beyond the radius), drops released objects onto the highest surface below
+//! them, ray-casts a planar lidar against the grid and the door panels, and produces
+//! [`SkillObservation`]s. [`run`] drives one attempt; [`Sim::reset_arm`] is the host's return
+//! to rest between attempts. The simulator keeps statistics the tests assert on: arm points
+//! inside solid boxes, rejected base motions, lost holds, released objects' drop heights, and
+//! the grasp point's and base's paths. Its `*_success` methods judge like the host.
 //!
-//! Simplifications: held objects keep their orientation except for yaw; articulated parts
-//! below the base's height (drawers) are not obstacles to the base.
+//! Simplifications: the world map given to skills may differ from the one the base collides
+//! with (hidden obstacles); articulated parts below the base's height (drawers) are not
+//! obstacles to the base; released objects settle instantly.
 
 use crate::geom::{self, dist3, link_rotation, move_toward, wrap_angle};
 use homie_plugin_api::kinematics::{ARM_DOF, ArmSpec, base_to_world};
@@ -231,6 +236,9 @@ pub struct Sim {
     pub trace: Vec<[f64; 3]>,
     /// Base pose per tick.
     pub base_trace: Vec<[f64; 3]>,
+    /// Whether a held object also pitches with the gripper (default: it only turns with the
+    /// gripper's yaw, keeping its orientation otherwise, like the host's magic grasp).
+    pub held_pitches: bool,
 }
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
@@ -293,6 +301,7 @@ impl Sim {
             lost_holds: 0,
             trace: vec![],
             base_trace: vec![],
+            held_pitches: false,
         }
     }
 
@@ -552,8 +561,8 @@ impl Sim {
     /// Puts object `id` into the gripper as a top-down pick would have left it (its top just
     /// below the grasp point), with the arm wherever it is.
     pub fn hold(&mut self, id: u32) {
-        let (yaw, pitch) = self.gripper_yaw_pitch();
-        let rot = link_rotation(yaw, pitch);
+        let (yaw, _) = self.gripper_yaw_pitch();
+        let rot = self.held_frame();
         if let Some(o) = self.objects.iter_mut().find(|o| o.id == id) {
             let off = Vector3::new(0.0, 0.0, -(o.half_extents[2] + 0.02));
             o.held = Some((rot.inverse() * off, wrap_angle(o.yaw - yaw)));
@@ -602,8 +611,8 @@ impl Sim {
                     && o.on
                         .is_some_and(|s| self.surfaces[s].moves_with == Some(id))
                 {
-                    for i in 0..3 {
-                        o.center[i] += axis[i] * d;
+                    for (c, a) in o.center.iter_mut().zip(axis) {
+                        *c += a * d;
                     }
                 }
             }
@@ -784,6 +793,13 @@ impl Sim {
         )
     }
 
+    /// The frame held objects are fixed in: turned by the gripper's yaw, and also by its pitch
+    /// when [`Sim::held_pitches`] is set.
+    fn held_frame(&self) -> nalgebra::Rotation3<f64> {
+        let (yaw, pitch) = self.gripper_yaw_pitch();
+        link_rotation(yaw, if self.held_pitches { pitch } else { 0.0 })
+    }
+
     /// The observation for a skill acting on `target` (and `place`).
     pub fn observe(&self, target: u32, place: Option<u32>) -> SkillObservation {
         SkillObservation {
@@ -917,8 +933,8 @@ impl Sim {
 
     fn update_held(&mut self) {
         let g = self.grasp_point();
-        let (yaw, pitch) = self.gripper_yaw_pitch();
-        let rot = link_rotation(yaw, pitch);
+        let (yaw, _) = self.gripper_yaw_pitch();
+        let rot = self.held_frame();
         for o in &mut self.objects {
             if let Some((off, dyaw)) = o.held {
                 let w = rot * off;
@@ -970,18 +986,16 @@ impl Sim {
         match cmd.arm {
             ArmCommand::Hold => {}
             ArmCommand::Position(t) => {
-                for i in 0..ARM_DOF {
-                    if t[i].is_finite() {
-                        self.arm[i] =
-                            move_toward(self.arm[i], t[i], arm.limits[i].max_velocity * DT);
+                for ((q, t), l) in self.arm.iter_mut().zip(t).zip(&arm.limits) {
+                    if t.is_finite() {
+                        *q = move_toward(*q, t, l.max_velocity * DT);
                     }
                 }
             }
             ArmCommand::Velocity(vel) => {
-                for i in 0..ARM_DOF {
-                    if vel[i].is_finite() {
-                        let m = arm.limits[i].max_velocity;
-                        self.arm[i] += vel[i].clamp(-m, m) * DT;
+                for ((q, v), l) in self.arm.iter_mut().zip(vel).zip(&arm.limits) {
+                    if v.is_finite() {
+                        *q += v.clamp(-l.max_velocity, l.max_velocity) * DT;
                     }
                 }
             }
@@ -1009,11 +1023,20 @@ impl Sim {
             }
         }
         // Handle follows the grasp point.
-        if let Some(id) = self.gripper.handle {
-            if let Some(k) = self.joints.iter().position(|j| j.id == id) {
+        if let Some(id) = self.gripper.handle
+            && let Some(k) = self.joints.iter().position(|j| j.id == id)
+        {
+            {
                 let j = &self.joints[k];
+                // Like a stiff spring with damping (stiffness / damping = 10 / s): the joint
+                // closes part of the gap to the grasp point's projection every tick.
                 let want = j.project(g);
-                let next = move_toward(j.position, want, j.max_rate * DT);
+                let gain = 1.0 - (-10.0 * DT).exp();
+                let next = move_toward(
+                    j.position,
+                    j.position + gain * (want - j.position),
+                    j.max_rate * DT,
+                );
                 let blocked = j.panel_at(next).is_some_and(|(a, b)| {
                     seg_point_distance([self.base[0], self.base[1]], a, b) < self.robot.base_radius
                 });
@@ -1045,8 +1068,8 @@ impl Sim {
             }
         }
         if let Some((_, i)) = best {
-            let (yaw, pitch) = self.gripper_yaw_pitch();
-            let rot = link_rotation(yaw, pitch);
+            let (yaw, _) = self.gripper_yaw_pitch();
+            let rot = self.held_frame();
             let o = &mut self.objects[i];
             let off = rot.inverse()
                 * Vector3::new(o.center[0] - g[0], o.center[1] - g[1], o.center[2] - g[2]);
@@ -1276,13 +1299,33 @@ mod tests {
             (geom::dist3(o.center, g2) - 0.13).abs() < 1e-9,
             "held rigidly"
         );
-        // Straight arm at lift 0.4 (grasp point at z 1.12): the offset turned up with the
-        // gripper's pitch, from -1.4 to 0.
+        // The offset keeps its direction while the gripper pitches (yaw unchanged).
         assert!(
-            (o.center[2] - (1.12 + 0.13 * 1.4f64.sin())).abs() < 1e-9,
+            geom::dist3(o.center, [g2[0] + 0.13, g2[1], g2[2]]) < 1e-9,
             "{:?}",
             o.center
         );
+        // With pitching holds it turns up with the gripper's pitch, from rest to horizontal.
+        let mut pitched = sim.clone();
+        pitched.held_pitches = true;
+        pitched.arm = pitched.robot.arm.rest;
+        pitched.objects[0].held = None;
+        pitched.gripper.holding = None;
+        pitched.objects[0].center = [g[0] + 0.13, g[1], g[2]];
+        pitched.apply(&SkillCommand {
+            gripper: GripperCommand::Close,
+            ..SkillCommand::idle()
+        });
+        for _ in 0..60 {
+            pitched.apply(&SkillCommand {
+                arm: ArmCommand::Position([0.4, 0.0, 0.0, 0.0, 0.0]),
+                ..SkillCommand::idle()
+            });
+        }
+        let rest = RobotSpec::default().arm.rest;
+        let up = -(rest[2] + rest[3] + rest[4]);
+        let p = pitched.object(1).expect("object").center;
+        assert!((p[2] - (1.12 + 0.13 * up.sin())).abs() < 1e-9, "{p:?}");
         // Release over the table: it drops onto the top.
         sim.base = [1.0, 1.5, 0.0];
         sim.objects[0].held = None;

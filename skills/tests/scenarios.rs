@@ -208,7 +208,7 @@ fn pick_from_a_table_top_after_navigating_to_it() {
 
 #[test]
 fn pick_from_a_fridge_shelf_horizontally() {
-    let (mut sim, _, shelf, _) = kitchen([3.1, 4.1, FRAC_PI_2]);
+    let (mut sim, _, shelf, _) = kitchen([2.95, 4.1, FRAC_PI_2]);
     sim.set_joint(FRIDGE, 1.45);
     sim.add_object(CAN, "can", shelf, [3.0, 5.35], CAN_HALF);
     let (status, ticks) = act(&mut sim, Action::Pick, CAN, None, 1200);
@@ -219,7 +219,7 @@ fn pick_from_a_fridge_shelf_horizontally() {
         sim.base
     );
     // Check before the arm went back to rest: redo without reset.
-    let (mut sim2, _, shelf2, _) = kitchen([3.1, 4.1, FRAC_PI_2]);
+    let (mut sim2, _, shelf2, _) = kitchen([2.95, 4.1, FRAC_PI_2]);
     sim2.set_joint(FRIDGE, 1.45);
     sim2.add_object(CAN, "can", shelf2, [3.0, 5.35], CAN_HALF);
     let req = sim2
@@ -253,9 +253,9 @@ fn pick_from_a_fridge_shelf_horizontally() {
 
 #[test]
 fn pick_drives_closer_when_the_object_is_out_of_reach() {
-    let (mut sim, top, _, _) = kitchen([6.0, 0.0 + 0.1 + 0.3 + 0.05, FRAC_PI_2 - 0.4]);
-    sim.add_object(APPLE, "apple", top, [5.9, 1.35], APPLE_HALF);
-    // Table front edge at y = 0.9; the base starts 0.45 m from it.
+    // North of the table (its edge at y = 1.7), 1.0 m from the edge, looking away to the side.
+    let (mut sim, top, _, _) = kitchen([6.0, 2.7, -FRAC_PI_2 - 0.5]);
+    sim.add_object(APPLE, "apple", top, [6.0, 1.5], APPLE_HALF);
     let start = sim.base;
     let req = sim
         .request(Action::Pick, APPLE, None, 1500)
@@ -269,7 +269,14 @@ fn pick_drives_closer_when_the_object_is_out_of_reach() {
     );
     assert!(sim.pick_success(APPLE));
     let moved = dist2([start[0], start[1]], [sim.base[0], sim.base[1]]);
-    assert!(moved > 0.01 && moved <= 0.62, "moved {moved}");
+    assert!(moved > 0.05 && moved <= 0.62, "moved {moved}");
+    // Top-down, having turned to face the apple.
+    assert!(homie_skills::geom::bearing(sim.base, [6.0, 1.5]).abs() < 0.1);
+    assert!(
+        (gripper_pitch(&sim.arm) + FRAC_PI_2).abs() < 0.4,
+        "{:?}",
+        sim.arm
+    );
     assert_eq!(sim.base_collisions, 0);
     assert_eq!(sim.arm_collisions, 0, "{:?}", sim.first_arm_collision);
 }
@@ -431,10 +438,11 @@ fn fetch_a_can_from_the_table_into_the_fridge() {
     let (mut sim, top, shelf, _) = kitchen([1.0, 2.5, 0.0]);
     sim.add_object(CAN, "can", top, [6.1, 1.1], CAN_HALF);
     for (action, target, place) in [
+        (Action::GoTo, FRIDGE, None),
+        (Action::Open, FRIDGE, None),
         (Action::GoTo, CAN, None),
         (Action::Pick, CAN, None),
         (Action::GoTo, FRIDGE, None),
-        (Action::Open, FRIDGE, None),
         (Action::Put, CAN, Some(FRIDGE)),
         (Action::Close, FRIDGE, None),
     ] {
@@ -491,4 +499,72 @@ fn skills_fail_on_non_finite_observations_without_panicking() {
     }
     let _ = PI;
     let _ = dist3([0.0; 3], [0.0; 3]);
+}
+
+#[test]
+fn pick_keeps_a_tall_object_lifted_with_the_arm_at_rest() {
+    // A 0.26 m tall box on the 0.9 m counter: held from above it would hang below the counter
+    // top once the host returns the arm to rest.
+    let (mut sim, _, _, _) = kitchen([5.6, 4.55, FRAC_PI_2]);
+    let counter_top = sim
+        .surfaces
+        .iter()
+        .position(|s| s.owner == COUNTER && !s.inside)
+        .expect("counter top");
+    sim.add_object(5, "cereal", counter_top, [5.6, 5.4], [0.035, 0.095, 0.13]);
+    let (status, ticks) = act(&mut sim, Action::Pick, 5, None, 900);
+    assert_eq!(status, SkillStatus::Done, "after {ticks} ticks");
+    assert_eq!(sim.arm, sim.robot.arm.rest, "the host's reset ran");
+    assert!(sim.pick_success(5), "{:?}", sim.object(5));
+    assert_eq!(sim.arm_collisions, 0, "{:?}", sim.first_arm_collision);
+}
+
+#[test]
+fn put_corrects_for_a_hold_that_pitches_with_the_gripper() {
+    let (mut sim, top, _, _) = kitchen([6.0, 0.45, FRAC_PI_2]);
+    sim.held_pitches = true;
+    sim.add_held_object(CAN, "can", CAN_HALF);
+    let (status, ticks) = act(&mut sim, Action::Put, CAN, Some(TABLE), 900);
+    assert_eq!(status, SkillStatus::Done, "after {ticks} ticks");
+    assert!(sim.put_success(CAN, TABLE));
+    let can = sim.object(CAN).expect("can");
+    assert_eq!(can.on, Some(top));
+    assert!(
+        can.last_drop.is_some_and(|d| d <= 0.03),
+        "dropped {:?}",
+        can.last_drop
+    );
+}
+
+#[test]
+fn put_into_the_fridge_inserts_horizontally_between_shelves() {
+    let (mut sim, _, shelf, _) = kitchen([2.95, 4.3, FRAC_PI_2]);
+    sim.set_joint(FRIDGE, 1.45);
+    sim.add_held_object(APPLE, "apple", APPLE_HALF);
+    let req = sim
+        .request(Action::Put, APPLE, Some(FRIDGE), 900)
+        .expect("request");
+    let (status, ticks) = run(&mut Put::new(), &req, &mut sim);
+    assert_eq!(
+        status,
+        SkillStatus::Done,
+        "after {ticks} ticks at {:?}",
+        sim.base
+    );
+    assert!(sim.put_success(APPLE, FRIDGE));
+    let apple = sim.object(APPLE).expect("apple").clone();
+    let on = apple.on.expect("resting");
+    assert!(sim.surfaces[on].inside);
+    assert_eq!(sim.arm_collisions, 0, "{:?}", sim.first_arm_collision);
+    // Inside the fridge the hand stayed within one shelf's clearance: it came in sideways.
+    let z = sim.surfaces[on].center[2];
+    for g in &sim.trace {
+        if (2.6..3.4).contains(&g[0]) && g[1] > 5.15 {
+            assert!(
+                g[2] > z && g[2] < z + 0.36,
+                "hand at {g:?} inside the fridge"
+            );
+        }
+    }
+    let _ = shelf;
 }

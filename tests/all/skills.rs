@@ -132,3 +132,52 @@ fn pick_beyond_reach_fails_after_three_attempts() {
         3
     );
 }
+
+#[test]
+fn a_released_door_stays_where_it_was_left() {
+    use homie::pipeline::checks::Grounded;
+    use homie::pipeline::execute::{ExecutionLimits, execute};
+    use homie::world::World;
+    use homie_plugin_api::{Action, RobotSpec, SkillCommand, Subtask};
+
+    let task = bundled_task("t08");
+    let mut world = World::new(
+        task.scene.clone(),
+        RobotSpec::default(),
+        task.scene.robot_start,
+    );
+    let fridge = world
+        .entities()
+        .iter()
+        .find(|e| e.name == "fridge")
+        .map(|e| e.id)
+        .expect("fridge");
+    let mut skills = builtin_skills();
+    for action in [Action::GoTo, Action::Open] {
+        let grounded = Grounded {
+            subtask: Subtask::new(action, "fridge"),
+            target: Some(fridge),
+            place: None,
+            model: None,
+        };
+        let skill = skills.for_action(action, None).expect("skill");
+        let execution = execute(
+            &mut world,
+            skill,
+            &grounded,
+            &ExecutionLimits::default(),
+            Default::default(),
+            5,
+        );
+        assert!(execution.success, "{action}: {execution:?}");
+    }
+    let opened = world.joint_position(fridge).expect("joint");
+    for _ in 0..90 {
+        world.control_step(&SkillCommand::idle());
+    }
+    let later = world.joint_position(fridge).expect("joint");
+    assert!(
+        (later - opened).abs() < 0.05,
+        "door drifted from {opened:.3} to {later:.3}"
+    );
+}

@@ -123,19 +123,17 @@ pub fn precheck(
         return Err(reject(ErrorCode::L2, verb, &target_name));
     }
     // L3: closed containers.
-    if action == Action::Put {
-        if let Some(p) = place {
-            let e = world.entity(p);
-            if e.affordances.container && e.affordances.openable && world.is_open(p) == Some(false)
-            {
-                return Err(reject(ErrorCode::L3, verb, &place_name));
-            }
-        }
+    let closed = |p: EntityId| {
+        let a = world.entity(p).affordances;
+        a.container && a.openable && world.is_open(p) == Some(false)
+    };
+    if action == Action::Put && place.is_some_and(closed) {
+        return Err(reject(ErrorCode::L3, verb, &place_name));
     }
-    if action == Action::Pick {
-        if let Some(container) = target.and_then(|t| closed_container(world, t)) {
-            return Err(reject(ErrorCode::L3, verb, &world.entity(container).name));
-        }
+    if action == Action::Pick
+        && let Some(container) = target.and_then(|t| closed_container(world, t))
+    {
+        return Err(reject(ErrorCode::L3, verb, &world.entity(container).name));
     }
     // L4: affordances.
     let affords = |id: EntityId| world.entity(id).affordances;

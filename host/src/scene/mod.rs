@@ -267,7 +267,7 @@ impl Validator<'_> {
                 format!("`{name}` is a container but has no surface with inside = true"),
             ));
         }
-        if !surfaces.is_empty() && !(affordances.receptacle || affordances.container) {
+        if !(surfaces.is_empty() || affordances.receptacle || affordances.container) {
             return Err(self.fail(
                 &entry.affordances,
                 "furniture.affordances",
@@ -313,7 +313,7 @@ impl Validator<'_> {
             ));
         }
         let range = *entry.range.get_ref();
-        if !(range[0] < range[1]) {
+        if !range.iter().all(|v| v.is_finite()) || range[0] >= range[1] {
             return Err(self.fail(
                 &entry.range,
                 "furniture.joint.range",

@@ -202,7 +202,7 @@ impl World {
         ];
         let range = distance(point, camera);
         let horizontal = d[0].hypot(d[1]);
-        if range < 1e-6 || range > SIGHT_RANGE {
+        if !(1e-6..=SIGHT_RANGE).contains(&range) {
             return false;
         }
         let bearing = super::geometry::wrap_angle(d[1].atan2(d[0]) - yaw);

@@ -138,7 +138,9 @@ impl World {
         let force: [f64; 3] = std::array::from_fn(|k| {
             HANDLE_STIFFNESS * (grasp[k] - handle[k]) - HANDLE_DAMPING * velocity[k]
         });
+        // A force at a point adds a torque too; clear both, or they accumulate across steps.
         body.reset_forces(false);
+        body.reset_torques(false);
         body.add_force_at_point(vec3(force), vec3(handle), true);
     }
 
@@ -153,13 +155,12 @@ impl World {
                 self.release_object();
             }
         }
-        if let Some(id) = self.robot.handle {
-            if self
+        if let Some(id) = self.robot.handle
+            && self
                 .handle_world(id)
                 .is_none_or(|h| distance(h, grasp) > radius)
-            {
-                self.release_handle();
-            }
+        {
+            self.release_handle();
         }
     }
 
@@ -236,12 +237,12 @@ impl World {
     }
 
     fn release_handle(&mut self) {
-        if let Some(id) = self.robot.handle.take() {
-            if let Some(body) = self.entity(id).link.as_ref().map(|l| l.body) {
-                if let Some(body) = self.physics.bodies.get_mut(body) {
-                    body.reset_forces(true);
-                }
-            }
+        if let Some(id) = self.robot.handle.take()
+            && let Some(body) = self.entity(id).link.as_ref().map(|l| l.body)
+            && let Some(body) = self.physics.bodies.get_mut(body)
+        {
+            body.reset_forces(true);
+            body.reset_torques(true);
         }
     }
 

@@ -1,0 +1,121 @@
+//! The `homie` binary: exit statuses and error messages for bad input, and a small real run.
+
+use std::path::Path;
+use std::process::Command;
+
+fn homie(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_homie"))
+        .args(args)
+        .output()
+        .expect("homie runs")
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let path = dir.join(name);
+    std::fs::write(&path, text).expect("write");
+    path.display().to_string()
+}
+
+fn repo() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[test]
+fn a_bad_config_exits_with_status_2_naming_file_line_and_field() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        "[experiment]\nname = \"x\"\ntasks = [\"t\"]\ntrials = \"three\"\n\n[planner]\nname = \"oracle\"\n",
+    );
+    let out = homie(&["run", &config, "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("config.toml:4:"), "{stderr}");
+}
+
+#[test]
+fn a_bad_scene_reference_exits_with_status_2() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = std::fs::read_to_string(repo().join("scenes/apartment.toml")).expect("scene");
+    write(
+        dir.path(),
+        "scene.toml",
+        &scene.replace("on = \"sofa\"", "on = \"bed\""),
+    );
+    write(
+        dir.path(),
+        "tasks.toml",
+        "scene = \"scene.toml\"\n[[task]]\nid = \"a\"\ninstruction = \"x\"\nkeypaths = [[\"[End]\"]]\n",
+    );
+    let config = write(
+        dir.path(),
+        "config.toml",
+        "[experiment]\nname = \"x\"\ntasks = [\"tasks.toml\"]\n\n[planner]\nname = \"oracle\"\n",
+    );
+    let out = homie(&["run", &config, "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("scene.toml:") && stderr.contains("object.on") && stderr.contains("`bed`"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_keypath_naming_nothing_is_a_task_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let tasks = write(
+        dir.path(),
+        "tasks.toml",
+        &format!(
+            "scene = \"{}\"\n[[task]]\nid = \"a\"\ninstruction = \"x\"\nkeypaths = [[\"[Go to, unicorn]\", \"[End]\"]]\n",
+            repo().join("scenes/apartment.toml").display()
+        ),
+    );
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"x\"\ntasks = [\"{tasks}\"]\n\n[planner]\nname = \"oracle\"\n"
+        ),
+    );
+    let out = homie(&["run", &config, "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("tasks.toml:5:") && stderr.contains("unicorn"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_run_prints_trial_lines_and_the_metrics_table() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"small\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t02\"]\noutput = \"{}\"\n\n[planner]\nname = \"oracle\"\n",
+            repo().join("scenes/tasks").display(),
+            dir.path().join("runs").display()
+        ),
+    );
+    let out = homie(&["run", &config, "--quiet"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("t02") && stdout.contains("trial 1"),
+        "{stdout}"
+    );
+    for column in ["SR %", "PLWSR %", "TP %", "SRR %", "SER %"] {
+        assert!(stdout.contains(column), "{column} missing:\n{stdout}");
+    }
+    assert!(dir.path().join("runs/small/metrics.json").is_file());
+    assert!(dir.path().join("runs/small/journals/t02-1.jsonl").is_file());
+}
