@@ -3,4 +3,5 @@
 mod determinism;
 mod errors;
 mod experiment;
+mod faults;
 mod skills;
