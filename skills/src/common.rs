@@ -2,7 +2,8 @@
 
 use crate::geom::all_finite;
 use homie_plugin_api::{
-    API_VERSION, Action, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
+    API_VERSION, Action, PluginError, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
+    SkillStatus, TargetInfo,
 };
 
 /// The description of a built-in skill.
@@ -105,4 +106,48 @@ pub(crate) fn turn_rate(err: f64, max: f64) -> f64 {
     } else {
         w
     }
+}
+
+/// One attempt's state machine with its final status latched: once a tick reports done or
+/// failed, every later tick repeats that status without running the machine again.
+#[derive(Debug)]
+pub(crate) struct Attempt<S> {
+    state: S,
+    finished: Option<SkillStatus>,
+}
+
+impl<S> Attempt<S> {
+    /// A fresh attempt.
+    pub(crate) fn new(state: S) -> Self {
+        Attempt {
+            state,
+            finished: None,
+        }
+    }
+}
+
+/// Steps an attempt begun with [`Attempt::new`]: rejects a step before `begin`, fails on a
+/// non-finite observation, and latches the final status.
+pub(crate) fn step_attempt<S>(
+    attempt: &mut Option<Attempt<S>>,
+    obs: &SkillObservation,
+    tick: impl FnOnce(&mut S, &SkillObservation) -> SkillCommand,
+) -> Result<SkillCommand, PluginError> {
+    let attempt = attempt
+        .as_mut()
+        .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
+    if let Some(status) = &attempt.finished {
+        return Ok(SkillCommand {
+            status: status.clone(),
+            ..SkillCommand::idle()
+        });
+    }
+    let command = match check_observation(obs) {
+        Ok(()) => tick(&mut attempt.state, obs),
+        Err(e) => SkillCommand::failed(e),
+    };
+    if command.status != SkillStatus::Running {
+        attempt.finished = Some(command.status.clone());
+    }
+    Ok(command)
 }

@@ -10,13 +10,13 @@
 
 use crate::approach::{BAND, footprint_distance, inside_rect, standing_goals};
 use crate::astar;
-use crate::common::{check_observation, check_request, info, turn_rate};
+use crate::common::{Attempt, check_request, info, step_attempt, turn_rate};
 use crate::follow::{FollowParams, PurePursuit, lidar_points};
 use crate::geom::{bearing, dist2, wrap_angle, xy};
 use crate::grid::InflatedGrid;
 use homie_plugin_api::{
     Action, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
-    SkillStatus, TargetInfo, TargetKind,
+    TargetInfo, TargetKind,
 };
 
 /// Clearance kept between the base's edge and obstacles when planning, m.
@@ -34,7 +34,7 @@ const FACING: f64 = 0.05;
 /// The `navigate` skill.
 #[derive(Debug, Default)]
 pub struct Navigate {
-    state: Option<State>,
+    state: Option<Attempt<State>>,
 }
 
 #[derive(Debug)]
@@ -54,7 +54,6 @@ enum Phase {
     Plan,
     Follow(PurePursuit),
     Face,
-    Finished(SkillStatus),
 }
 
 impl Navigate {
@@ -81,7 +80,7 @@ impl Skill for Navigate {
         let radius = request.robot.base_radius + INFLATION_MARGIN;
         let grid = InflatedGrid::new(&request.map, radius)
             .map_err(|e| PluginError::InvalidRequest(e.0))?;
-        self.state = Some(State {
+        self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             grid,
@@ -89,29 +88,12 @@ impl Skill for Navigate {
             replans: 0,
             check: None,
             blocked_ticks: 0,
-        });
+        }));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        let state = self
-            .state
-            .as_mut()
-            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
-        if let Phase::Finished(status) = &state.phase {
-            return Ok(SkillCommand {
-                status: status.clone(),
-                ..SkillCommand::idle()
-            });
-        }
-        let cmd = match check_observation(obs) {
-            Ok(()) => state.tick(obs),
-            Err(e) => SkillCommand::failed(e),
-        };
-        if cmd.status != SkillStatus::Running {
-            state.phase = Phase::Finished(cmd.status.clone());
-        }
-        Ok(cmd)
+        step_attempt(&mut self.state, obs, State::tick)
     }
 
     fn end(&mut self) {
@@ -189,12 +171,6 @@ impl State {
                     }
                     return SkillCommand {
                         base: [0.0, turn_rate(b, self.robot.max_angular_velocity.min(1.0))],
-                        ..SkillCommand::idle()
-                    };
-                }
-                Phase::Finished(status) => {
-                    return SkillCommand {
-                        status: status.clone(),
                         ..SkillCommand::idle()
                     };
                 }

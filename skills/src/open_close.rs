@@ -13,7 +13,7 @@
 //! back. A lost handle is re-grasped once; no progress for 3 s fails.
 
 use crate::approach::{front_normal, swing_radius};
-use crate::common::{check_observation, check_request, info, turn_rate};
+use crate::common::{Attempt, check_request, info, step_attempt, turn_rate};
 use crate::follow::min_range_in_sector;
 use crate::geom::{self, bearing, dist2, dist3, integrate_unicycle, normalize3, rotate_about, xy};
 use crate::grid::InflatedGrid;
@@ -23,7 +23,7 @@ use crate::reposition::{BaseMove, BaseStep, choose_pose};
 use homie_plugin_api::kinematics::world_to_base;
 use homie_plugin_api::{
     Action, ArmCommand, CONTROL_HZ, GripperCommand, JointInfo, JointKind, PluginError, RobotSpec,
-    Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+    Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
 };
 
 /// Distance of the pre-grasp point out from the handle, m.
@@ -41,7 +41,7 @@ const PITCHES: [f64; 5] = [0.0, -0.3, 0.3, -0.6, 0.6];
 #[derive(Debug)]
 pub struct OpenClose {
     action: Action,
-    state: Option<State>,
+    state: Option<Attempt<State>>,
 }
 
 impl OpenClose {
@@ -109,7 +109,6 @@ enum Phase {
         ticks: u32,
     },
     Retract(ArmMotion),
-    Finished(SkillStatus),
 }
 
 impl Skill for OpenClose {
@@ -142,7 +141,7 @@ impl Skill for OpenClose {
         let joint = JointInfo { axis, ..joint };
         let opening = self.action == Action::Open;
         let goal = goal_position(&joint, opening);
-        self.state = Some(State {
+        self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             opening,
@@ -157,29 +156,12 @@ impl Skill for OpenClose {
             best_tick: 0,
             stuck_ticks: 0,
             joint,
-        });
+        }));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        let state = self
-            .state
-            .as_mut()
-            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
-        if let Phase::Finished(status) = &state.phase {
-            return Ok(SkillCommand {
-                status: status.clone(),
-                ..SkillCommand::idle()
-            });
-        }
-        let cmd = match check_observation(obs) {
-            Ok(()) => state.tick(obs),
-            Err(e) => SkillCommand::failed(e),
-        };
-        if cmd.status != SkillStatus::Running {
-            state.phase = Phase::Finished(cmd.status.clone());
-        }
-        Ok(cmd)
+        step_attempt(&mut self.state, obs, State::tick)
     }
 
     fn end(&mut self) {
@@ -506,12 +488,6 @@ impl State {
                         MotionStep::Moving(q) => return arm(q),
                         _ => return SkillCommand::done(),
                     }
-                }
-                Phase::Finished(status) => {
-                    return SkillCommand {
-                        status: status.clone(),
-                        ..SkillCommand::idle()
-                    };
                 }
             }
         }

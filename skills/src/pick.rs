@@ -15,7 +15,7 @@
 //! object is lifted 0.15 m — from inside a container first a little up, then back out
 //! horizontally, then up.
 
-use crate::common::{check_observation, check_request, info};
+use crate::common::{Attempt, check_request, info, step_attempt};
 use crate::geom::{box_support, dist2, normalize2, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
@@ -212,7 +212,7 @@ fn reachable(robot: &RobotSpec, base: [f64; 3], plan: &GraspPlan) -> bool {
 /// The `pick` skill.
 #[derive(Debug, Default)]
 pub struct Pick {
-    state: Option<State>,
+    state: Option<Attempt<State>>,
 }
 
 impl Pick {
@@ -241,7 +241,6 @@ enum Phase {
     Reach(ArmMotion),
     Close { ticks: u32 },
     Lift(ArmMotion),
-    Finished(SkillStatus),
 }
 
 impl Skill for Pick {
@@ -258,7 +257,7 @@ impl Skill for Pick {
             )));
         }
         check_request(request).map_err(PluginError::InvalidRequest)?;
-        self.state = Some(State {
+        self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
@@ -267,29 +266,12 @@ impl Skill for Pick {
             plan: None,
             moves: 0,
             regrasped: false,
-        });
+        }));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        let state = self
-            .state
-            .as_mut()
-            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
-        if let Phase::Finished(status) = &state.phase {
-            return Ok(SkillCommand {
-                status: status.clone(),
-                ..SkillCommand::idle()
-            });
-        }
-        let cmd = match check_observation(obs) {
-            Ok(()) => state.tick(obs),
-            Err(e) => SkillCommand::failed(e),
-        };
-        if cmd.status != SkillStatus::Running {
-            state.phase = Phase::Finished(cmd.status.clone());
-        }
-        Ok(cmd)
+        step_attempt(&mut self.state, obs, State::tick)
     }
 
     fn end(&mut self) {
@@ -505,12 +487,6 @@ impl State {
                             return SkillCommand::failed(format!("cannot lift {name}"));
                         }
                     }
-                }
-                Phase::Finished(status) => {
-                    return SkillCommand {
-                        status: status.clone(),
-                        ..SkillCommand::idle()
-                    };
                 }
             }
         }

@@ -18,7 +18,7 @@
 //! 0.02 m above the surface (or it touches), released, the hand retracts, and the skill waits
 //! for the object to come to rest.
 
-use crate::common::{check_observation, check_request, info};
+use crate::common::{Attempt, check_request, info, step_attempt};
 use crate::geom::{dist2, dist3, from_box_frame, normalize2, to_box_frame, wrap_angle, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
@@ -27,7 +27,7 @@ use crate::reposition::{BaseMove, BaseStep, choose_pose_around};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
     Action, ArmCommand, GripperCommand, JointKind, PluginError, RobotSpec, Skill, SkillCommand,
-    SkillInfo, SkillObservation, SkillRequest, SkillStatus, Surface, TargetInfo,
+    SkillInfo, SkillObservation, SkillRequest, Surface, TargetInfo,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -398,7 +398,7 @@ fn insertion_distance(s: &Surface, spot: [f64; 2], u: [f64; 2]) -> f64 {
 /// The `put` skill.
 #[derive(Debug, Default)]
 pub struct Put {
-    state: Option<State>,
+    state: Option<Attempt<State>>,
 }
 
 impl Put {
@@ -445,7 +445,6 @@ enum Phase {
         last: [f64; 3],
         still: u32,
     },
-    Finished(SkillStatus),
 }
 
 impl Skill for Put {
@@ -466,7 +465,7 @@ impl Skill for Put {
             .place
             .clone()
             .ok_or_else(|| PluginError::InvalidRequest("put needs a place".into()))?;
-        self.state = Some(State {
+        self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             place,
@@ -476,29 +475,12 @@ impl Skill for Put {
             plan: None,
             phase: Phase::Plan,
             moves: 0,
-        });
+        }));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        let state = self
-            .state
-            .as_mut()
-            .ok_or_else(|| PluginError::InvalidRequest("step before begin".into()))?;
-        if let Phase::Finished(status) = &state.phase {
-            return Ok(SkillCommand {
-                status: status.clone(),
-                ..SkillCommand::idle()
-            });
-        }
-        let cmd = match check_observation(obs) {
-            Ok(()) => state.tick(obs),
-            Err(e) => SkillCommand::failed(e),
-        };
-        if cmd.status != SkillStatus::Running {
-            state.phase = Phase::Finished(cmd.status.clone());
-        }
-        Ok(cmd)
+        step_attempt(&mut self.state, obs, State::tick)
     }
 
     fn end(&mut self) {
@@ -772,12 +754,6 @@ impl State {
                         return SkillCommand::done();
                     }
                     return SkillCommand::idle();
-                }
-                Phase::Finished(status) => {
-                    return SkillCommand {
-                        status: status.clone(),
-                        ..SkillCommand::idle()
-                    };
                 }
             }
         }

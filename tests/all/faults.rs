@@ -5,10 +5,12 @@ use homie::pipeline::execute::AttemptEnd;
 use homie::trial::{EndReason, JournalLine, TrialSpec, run_trial};
 use homie_metrics::score;
 use homie_plugin_api::{
-    API_VERSION, Action, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, RobotSpec, Skill,
-    SkillCommand, SkillInfo, SkillObservation, SkillRequest, TrialStart,
+    API_VERSION, Action, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, RobotSpec,
+    Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, TrialStart,
 };
-use homie_tests::{answer, builtin_skills, bundled_task, exact_settings, rounds, run_scripted, skills_with};
+use homie_tests::{
+    answer, builtin_skills, bundled_task, exact_settings, rounds, run_scripted, skills_with,
+};
 
 /// A navigation skill that panics on its third tick.
 struct PanickingNavigate;
@@ -39,14 +41,21 @@ impl Skill for PanickingNavigate {
 #[test]
 fn a_panicking_skill_fails_its_subtask_and_the_trial_goes_on() {
     let mut skills = skills_with(Action::GoTo, Box::new(PanickingNavigate));
-    let answers = vec![answer("[Go to, sofa]"), answer("[Pick, remote]"), answer("[End]")];
+    let answers = vec![
+        answer("[Go to, sofa]"),
+        answer("[Pick, remote]"),
+        answer("[End]"),
+    ];
     let output = run_scripted(&bundled_task("t01"), answers, &mut skills, exact_settings());
     let all = rounds(&output);
     let attempts = &all[0].execution.as_ref().expect("executed").attempts;
     assert_eq!(attempts.len(), 3);
     for attempt in attempts {
         assert_eq!(attempt.end, AttemptEnd::PluginError);
-        assert_eq!(attempt.reason.as_deref(), Some("plugin panicked: navigation exploded"));
+        assert_eq!(
+            attempt.reason.as_deref(),
+            Some("plugin panicked: navigation exploded")
+        );
         assert_eq!(attempt.ticks, 2);
     }
     assert_eq!(all.len(), 3, "the trial continued after the fault");
@@ -97,10 +106,17 @@ fn a_faulty_planner_aborts_only_its_trial() {
             settings: exact_settings(),
         };
         let output = run_trial(&spec, &mut FaultyPlanner { calls: 0, panic }, &mut skills);
-        let expected = if panic { "plugin panicked: planner exploded" } else { "plugin failure: server unreachable" };
+        let expected = if panic {
+            "plugin panicked: planner exploded"
+        } else {
+            "plugin failure: server unreachable"
+        };
         assert_eq!(output.record.aborted.as_deref(), Some(expected));
         match output.journal.last() {
-            Some(JournalLine::End { end: EndReason::PlannerFault(reason), .. }) => assert_eq!(reason, expected),
+            Some(JournalLine::End {
+                end: EndReason::PlannerFault(reason),
+                ..
+            }) => assert_eq!(reason, expected),
             other => panic!("unexpected end: {other:?}"),
         }
         assert_eq!(output.record.rounds_used, 1, "the first round ran");
