@@ -135,10 +135,9 @@ fn pick_beyond_reach_fails_after_three_attempts() {
 
 #[test]
 fn a_released_door_stays_where_it_was_left() {
-    use homie::pipeline::checks::Grounded;
-    use homie::pipeline::execute::{ExecutionLimits, execute};
     use homie::world::World;
     use homie_plugin_api::{Action, RobotSpec, SkillCommand, Subtask};
+    use homie_tests::{entity, execute_direct};
 
     let task = bundled_task("t08");
     let mut world = World::new(
@@ -146,31 +145,12 @@ fn a_released_door_stays_where_it_was_left() {
         RobotSpec::default(),
         task.scene.robot_start,
     );
-    let fridge = world
-        .entities()
-        .iter()
-        .find(|e| e.name == "fridge")
-        .map(|e| e.id)
-        .expect("fridge");
     let mut skills = builtin_skills();
     for action in [Action::GoTo, Action::Open] {
-        let grounded = Grounded {
-            subtask: Subtask::new(action, "fridge"),
-            target: Some(fridge),
-            place: None,
-            model: None,
-        };
-        let skill = skills.for_action(action, None).expect("skill");
-        let execution = execute(
-            &mut world,
-            skill,
-            &grounded,
-            &ExecutionLimits::default(),
-            Default::default(),
-            5,
-        );
+        let execution = execute_direct(&mut world, &mut skills, Subtask::new(action, "fridge"));
         assert!(execution.success, "{action}: {execution:?}");
     }
+    let fridge = entity(&world, "fridge");
     let opened = world.joint_position(fridge).expect("joint");
     for _ in 0..90 {
         world.control_step(&SkillCommand::idle());
@@ -179,5 +159,50 @@ fn a_released_door_stays_where_it_was_left() {
     assert!(
         (later - opened).abs() < 0.05,
         "door drifted from {opened:.3} to {later:.3}"
+    );
+}
+
+#[test]
+fn skills_fail_on_closed_containers_when_called_past_the_checks() {
+    use homie::world::World;
+    use homie_plugin_api::{Action, RobotSpec, Subtask};
+    use homie_tests::{entity, execute_direct};
+
+    let task = bundled_task("t03");
+    let mut world = World::new(
+        task.scene.clone(),
+        RobotSpec::default(),
+        task.scene.robot_start,
+    );
+    let mut skills = builtin_skills();
+    assert!(
+        execute_direct(
+            &mut world,
+            &mut skills,
+            Subtask::new(Action::GoTo, "fridge")
+        )
+        .success
+    );
+    // The milk is behind the closed door: the pick must fail, and the door stays closed.
+    let pick = execute_direct(&mut world, &mut skills, Subtask::new(Action::Pick, "milk"));
+    assert!(!pick.success, "picked through a closed door: {pick:?}");
+    assert_eq!(world.held(), None);
+    assert_eq!(world.is_closed(entity(&world, "fridge")), Some(true));
+    // Holding the apple, a put into the closed top drawer fails and keeps the apple in hand.
+    for subtask in [
+        Subtask::new(Action::GoTo, "apple"),
+        Subtask::new(Action::Pick, "apple"),
+        Subtask::new(Action::GoTo, "top_drawer"),
+    ] {
+        assert!(
+            execute_direct(&mut world, &mut skills, subtask.clone()).success,
+            "{subtask}"
+        );
+    }
+    let put = execute_direct(&mut world, &mut skills, Subtask::put("apple", "top_drawer"));
+    assert!(!put.success, "put into a closed drawer: {put:?}");
+    assert_ne!(
+        world.support_of(entity(&world, "apple")).map(|s| s.0),
+        Some(entity(&world, "top_drawer"))
     );
 }

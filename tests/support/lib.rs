@@ -124,3 +124,43 @@ pub fn rounds(output: &TrialOutput) -> Vec<&RoundRecord> {
         })
         .collect()
 }
+
+/// The id of the entity named `name`.
+pub fn entity(world: &homie::world::World, name: &str) -> homie::world::EntityId {
+    world
+        .entities()
+        .iter()
+        .find(|e| e.name == name)
+        .map(|e| e.id)
+        .unwrap_or_else(|| panic!("no entity {name}"))
+}
+
+/// Executes one subtask directly (no pre-checks), as the pipeline's executor would.
+pub fn execute_direct(
+    world: &mut homie::world::World,
+    skills: &mut SkillSet,
+    subtask: homie_plugin_api::Subtask,
+) -> homie::pipeline::execute::Execution {
+    use homie::pipeline::checks::Grounded;
+    use homie::pipeline::execute::{ExecutionLimits, execute};
+    let target = subtask.target.as_deref().map(|n| entity(world, n));
+    let place = subtask.place.as_deref().map(|n| entity(world, n));
+    let action = subtask.action;
+    let grounded = Grounded {
+        subtask,
+        target,
+        place,
+        model: None,
+    };
+    let skill = skills
+        .for_action(action, None)
+        .expect("a skill for the action");
+    execute(
+        world,
+        skill,
+        &grounded,
+        &ExecutionLimits::default(),
+        Default::default(),
+        5,
+    )
+}

@@ -36,6 +36,8 @@ pub const HELD_GROUPS: InteractionGroups =
 
 /// What the base's sliding controller treats as obstacles.
 pub const BASE_OBSTACLES: InteractionGroups = groups(ROBOT, STATIC.union(LINK).union(OBJECT));
+/// What the arm cannot reach through when it grasps: doors and drawers.
+pub const ARM_BLOCKERS: InteractionGroups = groups(Group::ALL, LINK);
 /// What blocks the head camera's and the lidar's rays.
 pub const SIGHT_BLOCKERS: InteractionGroups = groups(Group::ALL, STATIC.union(LINK).union(OBJECT));
 

@@ -2,7 +2,7 @@
 //! character controller, the arm integrated, and the magic grasp enforced.
 
 use super::geometry::{arr3, vec3, yaw_pose};
-use super::groups::{BASE_OBSTACLES, HELD_GROUPS, OBJECT_GROUPS};
+use super::groups::{ARM_BLOCKERS, BASE_OBSTACLES, HELD_GROUPS, OBJECT_GROUPS, SIGHT_BLOCKERS};
 use super::robot::{CommandReport, Hold};
 use super::{EntityId, World};
 use homie_plugin_api::{CONTROL_HZ, GripperCommand, PHYSICS_HZ, SkillCommand, TargetKind};
@@ -173,12 +173,16 @@ impl World {
         self.robot.gripper_closed = true;
         let grasp = self.robot.grasp_point();
         let radius = self.robot.spec.grasp_radius;
+        // An arm that reaches through a door or drawer front grasps nothing behind it.
+        let arm_clear = !self.arm_blocked_by_link(None);
         let object = self
             .entities
             .iter()
+            .filter(|_| arm_clear)
             .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
             .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
             .filter(|(_, d)| *d <= radius)
+            .filter(|(id, _)| self.in_reach_of_gripper(*id, grasp))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         if let Some((id, _)) = object {
             self.attach(id);
@@ -190,10 +194,64 @@ impl World {
             .filter(|e| e.link.is_some())
             .filter_map(|e| Some((e.id, distance(self.handle_world(e.id)?, grasp))))
             .filter(|(_, d)| *d <= radius)
+            .filter(|(id, _)| {
+                !self.arm_blocked_by_link(self.entity(*id).link.as_ref().map(|l| l.body))
+            })
             .min_by(|a, b| a.1.total_cmp(&b.1));
         if let Some((id, _)) = handle {
             self.robot.handle = Some(id);
         }
+    }
+
+    /// Whether a segment of the arm chain (shoulder, elbow, wrist, grasp point) passes through a
+    /// door or drawer other than `except`. The arm is not simulated as colliders, so this is
+    /// checked when it grasps.
+    fn arm_blocked_by_link(&self, except: Option<RigidBodyHandle>) -> bool {
+        let points = self.robot.spec.arm.points(&self.robot.arm);
+        let chain = [points.shoulder, points.elbow, points.wrist, points.grasp]
+            .map(|p| homie_plugin_api::kinematics::base_to_world(self.robot.pose, p));
+        chain
+            .windows(2)
+            .any(|pair| self.segment_hits(pair[0], pair[1], ARM_BLOCKERS, except))
+    }
+
+    /// Whether nothing but the object lies between the grasp point and the object's surface.
+    fn in_reach_of_gripper(&self, id: EntityId, grasp: [f64; 3]) -> bool {
+        let Some(body) = self.entity(id).body else {
+            return false;
+        };
+        let Some(nearest) = self.nearest_surface_point(id, grasp) else {
+            return false;
+        };
+        !self.segment_hits(grasp, nearest, SIGHT_BLOCKERS, Some(body))
+    }
+
+    /// Whether the segment from `a` to `b` hits a collider of `groups` (other than `exclude`'s).
+    fn segment_hits(
+        &self,
+        a: [f64; 3],
+        b: [f64; 3],
+        groups: InteractionGroups,
+        exclude: Option<RigidBodyHandle>,
+    ) -> bool {
+        let length = distance(a, b);
+        if length < 1e-6 {
+            return false;
+        }
+        let direction = vec3([
+            (b[0] - a[0]) / length,
+            (b[1] - a[1]) / length,
+            (b[2] - a[2]) / length,
+        ]);
+        let mut filter = QueryFilter::default().groups(groups);
+        if let Some(body) = exclude {
+            filter = filter.exclude_rigid_body(body);
+        }
+        // Stop just short of `b` so a surface point itself does not count as a hit.
+        let reach = (length - 1e-3).max(0.0) as f32;
+        self.physics
+            .cast_ray(&Ray::new(vec3(a), direction), reach, true, filter)
+            .is_some()
     }
 
     /// Fixes an object to the gripper at its current offset.
@@ -262,15 +320,24 @@ impl World {
 
     /// Distance from a point to the surface of an entity's colliders (0 inside).
     pub fn surface_distance(&self, id: EntityId, point: [f64; 3]) -> Option<f64> {
+        self.nearest_surface_point(id, point)
+            .map(|p| distance(p, point))
+    }
+
+    /// The point of an entity's colliders nearest to `point` (`point` itself when inside).
+    fn nearest_surface_point(&self, id: EntityId, point: [f64; 3]) -> Option<[f64; 3]> {
         let body = self.physics.bodies.get(self.entity(id).body?)?;
         body.colliders()
             .iter()
             .filter_map(|h| self.physics.colliders.get(*h))
             .map(|c| {
-                let projection = c.shape().project_point(c.position(), vec3(point), true);
-                f64::from((projection.point - vec3(point)).length())
+                arr3(
+                    c.shape()
+                        .project_point(c.position(), vec3(point), true)
+                        .point,
+                )
             })
-            .min_by(f64::total_cmp)
+            .min_by(|a, b| distance(*a, point).total_cmp(&distance(*b, point)))
     }
 
     /// Current world position of an entity's body origin.
