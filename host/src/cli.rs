@@ -29,6 +29,107 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Inspect plugins.
+    Plugins {
+        /// What to do with them.
+        #[command(subcommand)]
+        command: PluginsCommand,
+    },
+}
+
+/// `homie plugins …`.
+#[derive(Debug, Subcommand)]
+pub enum PluginsCommand {
+    /// List the built-in plugins and those a configuration declares (each process plugin is
+    /// started for its handshake).
+    List {
+        /// A configuration whose `[plugins.*]` entries to list as well.
+        config: Option<PathBuf>,
+    },
+}
+
+/// One row of `homie plugins list`.
+fn plugin_row(
+    name: &str,
+    transport: &str,
+    kind: &str,
+    version: &str,
+    api: &str,
+    actions: &str,
+) -> String {
+    format!("{name:<16} {transport:<9} {kind:<8} {version:<9} {api:<5} {actions}")
+}
+
+fn actions_text(actions: &[homie_plugin_api::Action]) -> String {
+    actions
+        .iter()
+        .map(|a| a.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The table of `homie plugins list`.
+pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliError> {
+    use homie_plugin_api::Planner;
+    let mut rows = vec![plugin_row(
+        "name",
+        "transport",
+        "kind",
+        "version",
+        "api",
+        "actions",
+    )];
+    let planners: Vec<Box<dyn Planner>> = vec![
+        Box::new(homie_planners::OraclePlanner::new()),
+        Box::new(homie_planners::ScriptedPlanner::new(Vec::new())),
+    ];
+    for planner in planners {
+        let info = planner.info();
+        let name = info.name.to_lowercase();
+        rows.push(plugin_row(
+            &name,
+            "builtin",
+            "planner",
+            &info.version,
+            &info.api_version.to_string(),
+            "plans",
+        ));
+    }
+    for skill in homie_skills::builtin_skills() {
+        let info = skill.info();
+        rows.push(plugin_row(
+            &info.name,
+            "builtin",
+            "skill",
+            &info.version,
+            &info.api_version.to_string(),
+            &actions_text(&info.actions),
+        ));
+    }
+    if let Some(path) = config {
+        let config =
+            crate::experiment::config::load(path).map_err(|e| CliError::Input(e.to_string()))?;
+        for name in config.file.plugins.keys() {
+            let Some(process) = config.process_plugin(name, 10.0) else {
+                continue;
+            };
+            let row = match crate::plugins::process::Connection::new(process).handshake_any() {
+                Ok((kind, version, api, actions)) => {
+                    plugin_row(name, "process", &kind, &version, &api, &actions)
+                }
+                Err(error) => plugin_row(
+                    name,
+                    "process",
+                    "?",
+                    "?",
+                    "?",
+                    &format!("unavailable: {error}"),
+                ),
+            };
+            rows.push(row);
+        }
+    }
+    Ok(rows.join("\n") + "\n")
 }
 
 /// How a command failed: bad input (exit status 2) or a failure while running (exit status 1).
@@ -113,5 +214,8 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 summary.seconds
             ))
         }
+        Command::Plugins {
+            command: PluginsCommand::List { config },
+        } => plugins_table(config.as_deref()),
     }
 }

@@ -119,3 +119,45 @@ fn a_run_prints_trial_lines_and_the_metrics_table() {
     assert!(dir.path().join("runs/small/metrics.json").is_file());
     assert!(dir.path().join("runs/small/journals/t02-1.jsonl").is_file());
 }
+
+#[test]
+fn plugins_list_shows_builtins_and_configured_process_plugins() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = repo().join("plugin-api/python/examples/keypath_planner.py");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"x\"\ntasks = [\"t\"]\n\n[planner]\nname = \"py\"\n\n[plugins.py]\nkind = \"process\"\ncommand = \"python3\"\nargs = [\"{}\"]\n",
+            script.display()
+        ),
+    );
+    let out = homie(&["plugins", "list", &config]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for expected in ["oracle", "navigate", "Go to", "py ", "process", "planner"] {
+        assert!(stdout.contains(expected), "{expected} missing:\n{stdout}");
+    }
+}
+
+#[test]
+fn an_unsupported_plugin_kind_is_a_config_error() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        "[experiment]\nname = \"x\"\ntasks = [\"t\"]\n\n[planner]\nname = \"oracle\"\n\n[plugins.p]\nkind = \"carrier-pigeon\"\n",
+    );
+    let out = homie(&["run", &config, "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("config.toml:9:") && stderr.contains("plugins.p.kind"),
+        "{stderr}"
+    );
+}

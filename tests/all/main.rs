@@ -4,4 +4,5 @@ mod determinism;
 mod errors;
 mod experiment;
 mod faults;
+mod process;
 mod skills;

@@ -1,12 +1,14 @@
 //! The experiment configuration file (`config.toml`): which tasks, how many trials, which planner
 //! and skills, and the loop's limits. Relative paths are resolved against the file's directory.
 
+use crate::plugins::process::{Framing, ProcessConfig};
 use crate::source::{Source, SourceError};
 use crate::trial::TrialSettings;
 use homie_plugin_api::{Action, CONTROL_HZ};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 use toml::Spanned;
 
 /// The whole file.
@@ -23,6 +25,29 @@ pub struct ConfigFile {
     /// `[limits]`.
     #[serde(default)]
     pub limits: LimitsSection,
+    /// `[plugins.NAME]`: plugins from outside the host, by name.
+    #[serde(default)]
+    pub plugins: BTreeMap<String, PluginEntry>,
+}
+
+/// `[plugins.NAME]`: a planner or skill loaded from outside the host.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PluginEntry {
+    /// Transport: `process`.
+    pub kind: Spanned<String>,
+    /// Program to run (process): a name looked up on PATH, or a path relative to the config file.
+    pub command: Option<String>,
+    /// Its arguments; the process runs in the config file's directory.
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Message framing (process): `lines` (default) or `length`.
+    #[serde(default)]
+    pub framing: Framing,
+    /// Deadline of each call, s (default 30 for planners, 2 for skills).
+    pub timeout_seconds: Option<f64>,
+    /// Deadline of the start-up handshake, s (default 10).
+    pub startup_seconds: Option<f64>,
 }
 
 /// `[experiment]`.
@@ -72,35 +97,35 @@ pub struct PlannerSection {
 pub struct SkillsSection {
     /// Skill for Go to.
     #[serde(default = "navigate")]
-    pub go_to: String,
+    pub go_to: Spanned<String>,
     /// Skill for Pick.
     #[serde(default = "pick")]
-    pub pick: String,
+    pub pick: Spanned<String>,
     /// Skill for Put.
     #[serde(default = "put")]
-    pub put: String,
+    pub put: Spanned<String>,
     /// Skill for Open.
     #[serde(default = "open")]
-    pub open: String,
+    pub open: Spanned<String>,
     /// Skill for Close.
     #[serde(default = "close")]
-    pub close: String,
+    pub close: Spanned<String>,
 }
 
-fn navigate() -> String {
-    "navigate".into()
+fn navigate() -> Spanned<String> {
+    Spanned::new(0..0, "navigate".into())
 }
-fn pick() -> String {
-    "pick".into()
+fn pick() -> Spanned<String> {
+    Spanned::new(0..0, "pick".into())
 }
-fn put() -> String {
-    "put".into()
+fn put() -> Spanned<String> {
+    Spanned::new(0..0, "put".into())
 }
-fn open() -> String {
-    "open".into()
+fn open() -> Spanned<String> {
+    Spanned::new(0..0, "open".into())
 }
-fn close() -> String {
-    "close".into()
+fn close() -> Spanned<String> {
+    Spanned::new(0..0, "close".into())
 }
 
 impl Default for SkillsSection {
@@ -116,15 +141,23 @@ impl Default for SkillsSection {
 }
 
 impl SkillsSection {
+    /// Each action with the name bound to it, as written.
+    pub fn spanned(&self) -> [(Action, &Spanned<String>); 5] {
+        [
+            (Action::GoTo, &self.go_to),
+            (Action::Pick, &self.pick),
+            (Action::Put, &self.put),
+            (Action::Open, &self.open),
+            (Action::Close, &self.close),
+        ]
+    }
+
     /// The bindings as a map.
     pub fn bindings(&self) -> BTreeMap<Action, String> {
-        BTreeMap::from([
-            (Action::GoTo, self.go_to.clone()),
-            (Action::Pick, self.pick.clone()),
-            (Action::Put, self.put.clone()),
-            (Action::Open, self.open.clone()),
-            (Action::Close, self.close.clone()),
-        ])
+        self.spanned()
+            .into_iter()
+            .map(|(action, name)| (action, name.get_ref().clone()))
+            .collect()
     }
 }
 
@@ -266,17 +299,74 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
         ticks(&limits.navigation_seconds, "limits.navigation_seconds")?;
     settings.execution.manipulation_ticks =
         ticks(&limits.manipulation_seconds, "limits.manipulation_seconds")?;
+    for (name, entry) in &file.plugins {
+        let field = format!("plugins.{name}");
+        match entry.kind.get_ref().as_str() {
+            "process" => {
+                if entry.command.as_deref().is_none_or(|c| c.trim().is_empty()) {
+                    return Err(source.error(
+                        &entry.kind,
+                        &format!("{field}.command"),
+                        "a process plugin needs a command",
+                    ));
+                }
+            }
+            "native" | "wasm" => {
+                return Err(source.error(
+                    &entry.kind,
+                    &format!("{field}.kind"),
+                    format!(
+                        "`{}` plugins are not supported by this host yet (use `process`)",
+                        entry.kind.get_ref()
+                    ),
+                ));
+            }
+            other => {
+                return Err(source.error(
+                    &entry.kind,
+                    &format!("{field}.kind"),
+                    format!("unknown plugin kind `{other}` (expected process)"),
+                ));
+            }
+        }
+        for (value, what) in [
+            (entry.timeout_seconds, "timeout_seconds"),
+            (entry.startup_seconds, "startup_seconds"),
+        ] {
+            if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+                return Err(source.error(
+                    &entry.kind,
+                    &format!("{field}.{what}"),
+                    "must be a positive number of seconds",
+                ));
+            }
+        }
+    }
     let builtin = homie_planners::builtin_planner_names();
     let name = file.planner.name.get_ref();
-    if !builtin.iter().any(|b| b.eq_ignore_ascii_case(name)) {
+    if !builtin.iter().any(|b| b.eq_ignore_ascii_case(name)) && !file.plugins.contains_key(name) {
         return Err(source.error(
             &file.planner.name,
             "planner.name",
             format!(
-                "unknown planner `{name}` (built-in planners: {})",
+                "unknown planner `{name}` (built-in planners: {}; or name a [plugins.*] entry)",
                 builtin.join(", ")
             ),
         ));
+    }
+    for (action, spanned) in file.skills.spanned() {
+        let skill = spanned.get_ref();
+        if !homie_skills::SKILL_NAMES.contains(&skill.as_str()) && !file.plugins.contains_key(skill)
+        {
+            return Err(source.error(
+                spanned,
+                &format!("skills.{}", action.lower().replace(' ', "_")),
+                format!(
+                    "unknown skill `{skill}` (built-in skills: {}; or name a [plugins.*] entry)",
+                    homie_skills::SKILL_NAMES.join(", ")
+                ),
+            ));
+        }
     }
     Ok(Config {
         task_paths: file.experiment.tasks.iter().map(|t| base.join(t)).collect(),
@@ -288,6 +378,32 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
 }
 
 impl Config {
+    /// How to start the `[plugins.NAME]` entry `name` as a process, when it is one.
+    pub fn process_plugin(&self, name: &str, default_timeout: f64) -> Option<ProcessConfig> {
+        let entry = self.file.plugins.get(name)?;
+        let base = self.path.parent().unwrap_or_else(|| Path::new("."));
+        let directory = if base.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            base.to_path_buf()
+        };
+        let command = entry.command.as_deref()?;
+        let command = if command.contains('/') {
+            directory.join(command)
+        } else {
+            PathBuf::from(command)
+        };
+        Some(ProcessConfig {
+            name: name.to_string(),
+            command,
+            args: entry.args.clone(),
+            directory,
+            framing: entry.framing,
+            call_timeout: Duration::from_secs_f64(entry.timeout_seconds.unwrap_or(default_timeout)),
+            startup_timeout: Duration::from_secs_f64(entry.startup_seconds.unwrap_or(10.0)),
+        })
+    }
+
     /// Planner options with path-like values (`script`) resolved against the config file.
     pub fn planner_options(&self) -> homie_planners::PlannerOptions {
         let base = self.path.parent().unwrap_or_else(|| Path::new("."));

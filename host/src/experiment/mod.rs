@@ -13,15 +13,17 @@
 
 pub mod config;
 
+use crate::plugins::process::{ProcessPlanner, ProcessSkill};
 use crate::plugins::{PluginError, SkillSet, builtin_planner};
 use crate::source::SourceError;
 use crate::task::{self, Task};
 use crate::trial::{JournalLine, TrialOutput, TrialSpec, run_trial};
 use homie_metrics::{MetricsReport, TrialRecord, score};
-use homie_plugin_api::RobotSpec;
+use homie_plugin_api::{Planner, RobotSpec, Skill};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
@@ -166,6 +168,55 @@ pub fn journal_bytes(journal: &[JournalLine]) -> Vec<u8> {
     bytes
 }
 
+/// Default per-call deadline of process planners, s.
+const PLANNER_TIMEOUT: f64 = 30.0;
+/// Default per-call deadline of process skills, s.
+const SKILL_TIMEOUT: f64 = 2.0;
+
+/// The planner a configuration names: built-in, or a `[plugins.*]` entry.
+pub fn load_planner(config: &Config) -> Result<Box<dyn Planner>, PluginError> {
+    let name = config.file.planner.name.get_ref();
+    match config.process_plugin(name, PLANNER_TIMEOUT) {
+        Some(process) => Ok(Box::new(
+            ProcessPlanner::start(process).map_err(|e| PluginError::Planner(e.to_string()))?,
+        )),
+        None => builtin_planner(&name.to_lowercase(), &config.planner_options()),
+    }
+}
+
+/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
+pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
+    let bindings = config.file.skills.bindings();
+    let mut skills: Vec<Box<dyn Skill>> = Vec::new();
+    let mut names: BTreeMap<String, String> = BTreeMap::new();
+    for name in bindings.values() {
+        if names.contains_key(name) {
+            continue;
+        }
+        let skill: Box<dyn Skill> = match config.process_plugin(name, SKILL_TIMEOUT) {
+            Some(process) => Box::new(
+                ProcessSkill::start(process).map_err(|e| PluginError::Skill(e.to_string()))?,
+            ),
+            None => homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
+                name: name.clone(),
+                known: homie_skills::SKILL_NAMES.join(", "),
+            })?,
+        };
+        let info_name =
+            crate::plugins::guarded(|| skill.info().name).map_err(PluginError::Skill)?;
+        names.insert(name.clone(), info_name);
+        skills.push(skill);
+    }
+    let resolved = bindings
+        .into_iter()
+        .map(|(action, name)| {
+            let skill = names.get(&name).cloned().unwrap_or(name);
+            (action, skill)
+        })
+        .collect();
+    SkillSet::new(skills, &resolved)
+}
+
 impl Experiment {
     /// Loads a configuration and its tasks.
     pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
@@ -199,9 +250,9 @@ impl Experiment {
     ) -> Result<RunSummary, ExperimentError> {
         let started = Instant::now();
         let file = &self.config.file;
-        let mut skills = SkillSet::builtin(&file.skills.bindings())?;
-        let planner_name = file.planner.name.get_ref().to_lowercase();
-        let mut planner = builtin_planner(&planner_name, &self.config.planner_options())?;
+        let mut skills = load_skills(&self.config)?;
+        let planner_name = file.planner.name.get_ref().clone();
+        let mut planner = load_planner(&self.config)?;
         let journals = directory.join("journals");
         std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
         let trials = *file.experiment.trials.get_ref();

@@ -2,6 +2,8 @@
 //! built-in transport (trait objects from a compile-time registry) and the guard that contains a
 //! plugin's panics.
 
+pub mod process;
+
 use homie_plugin_api::{API_VERSION, Action, ModelInfo, Planner, Skill, SkillInfo};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};

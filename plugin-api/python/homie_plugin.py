@@ -1,0 +1,306 @@
+"""The plugin side of the homie process protocol (``homie-plugin`` 0.1), standard library only.
+
+A homie process plugin is a program that reads JSON requests on stdin and writes one JSON
+response per request on stdout (see ``docs/plugins.md``). This module does the protocol work so
+that a plugin is a few lines::
+
+    from homie_plugin import answer, run_planner
+
+    def plan(request):
+        return answer("[End]", "navigate", analysis="Nothing to do.")
+
+    run_planner(plan, name="always-end")
+
+* Planners: :func:`run_planner` with a ``plan(request) -> dict | str`` function.
+* Skills: :func:`run_skill` with an object having ``begin(request)``, ``step(observation)`` and
+  optionally ``end()``; :func:`command` builds a step's answer.
+
+Requests and results are the JSON (serde) forms of the Rust types in ``homie-plugin-api``: plain
+dicts, lists, strings and numbers. While a plugin runs, ``sys.stdout`` is redirected to stderr, so
+``print`` is a safe way to log (the host puts the plugin's stderr in its log); the protocol owns
+the real stdout. An exception raised by plugin code becomes an error response
+(``"<ExceptionType>: <message>"``, traceback on stderr) and the plugin keeps serving. The plugin
+returns when the host closes stdin.
+
+Framing: ``lines`` (one JSON document per line, the default) or ``length`` (a 4-byte
+little-endian length, then the JSON bytes), chosen by ``--framing lines|length`` on the command
+line or else the ``HOMIE_FRAMING`` environment variable (which the host always sets).
+"""
+
+import json
+import os
+import struct
+import sys
+import traceback
+
+__all__ = [
+    "API_VERSION", "PROTOCOL", "PROTOCOL_VERSION", "ACTIONS", "ARITY", "run_planner", "run_skill",
+    "command", "answer", "subtask_text", "parse_action", "log", "framing_from_args",
+    "read_message", "write_message",
+]
+
+#: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
+API_VERSION = {"major": 0, "minor": 1}
+#: Protocol name sent in ``hello``.
+PROTOCOL = "homie-plugin"
+#: Protocol version sent in ``hello``.
+PROTOCOL_VERSION = "0.1.0"
+#: The six actions, spelled as their JSON form.
+ACTIONS = ("Go to", "Pick", "Put", "Open", "Close", "End")
+#: Number of arguments of each action (``Put`` takes an object and a place).
+ARITY = {"Go to": 1, "Pick": 1, "Put": 2, "Open": 1, "Close": 1, "End": 0}
+
+_FRAMINGS = ("lines", "length")
+
+
+def log(*args):
+    """Prints ``args`` to stderr (the host's log) and flushes."""
+    print(*args, file=sys.stderr, flush=True)
+
+
+def parse_action(text):
+    """Returns the canonical action (``"Go to"``, ``"Pick"``, ...) for ``text``, or ``None``.
+
+    Matching ignores case, whitespace, ``_`` and ``-``, like ``Action::parse`` in Rust
+    (``go to``, ``GOTO`` and ``go_to`` are all ``"Go to"``).
+    """
+    key = "".join(c for c in str(text) if not c.isspace() and c not in "_-").lower()
+    for action in ACTIONS:
+        if action.replace(" ", "").lower() == key:
+            return action
+    return None
+
+
+def subtask_text(subtask):
+    """Bracket notation of a serde ``Subtask`` dict: ``[Go to, fridge]``, ``[Put, apple, table]``."""
+    parts = [subtask["action"]] + [subtask[k] for k in ("target", "place") if subtask.get(k)]
+    return "[" + ", ".join(parts) + "]"
+
+
+def answer(subtask, model, analysis=""):
+    """A planner answer in EMMOE's format: ``Analysis: …\\nSubtask: […]\\nModel: …``.
+
+    ``subtask`` is bracket text (``"[Pick, apple]"``; brackets are added when missing) or a
+    serde ``Subtask`` dict.
+    """
+    if isinstance(subtask, dict):
+        subtask = subtask_text(subtask)
+    subtask = subtask.strip()
+    if not subtask.startswith("["):
+        subtask = "[" + subtask + "]"
+    return "Analysis: {}\nSubtask: {}\nModel: {}".format(analysis, subtask, model)
+
+
+def command(base=(0, 0), arm="hold", gripper="keep", status="running", reason=None):
+    """One skill tick's answer (a serde ``SkillCommand``).
+
+    ``base`` is ``(v, omega)`` in m/s and rad/s; ``arm`` is ``"hold"``, ``{"velocity": [5]}`` or
+    ``{"position": [5]}``; ``gripper`` is ``"keep"``, ``"open"`` or ``"close"``; ``status`` is
+    ``"running"``, ``"done"`` or ``"failed"`` (which needs a ``reason``).
+    """
+    if arm != "hold" and not (isinstance(arm, dict) and len(arm) == 1
+                              and set(arm) <= {"velocity", "position"}):
+        raise ValueError("arm must be 'hold', {'velocity': [...]} or {'position': [...]}: %r" % (arm,))
+    if isinstance(arm, dict):
+        (mode, joints), = arm.items()
+        if len(joints) != 5:
+            raise ValueError("an arm command needs 5 joint values, got %d" % len(joints))
+        arm = {mode: [float(q) for q in joints]}
+    if gripper not in ("keep", "open", "close"):
+        raise ValueError("gripper must be 'keep', 'open' or 'close': %r" % (gripper,))
+    if status == "failed":
+        if reason is None:
+            raise ValueError("a failed status needs a reason")
+        tagged = {"status": "failed", "reason": str(reason)}
+    elif status in ("running", "done"):
+        tagged = {"status": status}
+    else:
+        raise ValueError("status must be 'running', 'done' or 'failed': %r" % (status,))
+    v, w = base
+    return {"base": [float(v), float(w)], "arm": arm, "gripper": gripper, "status": tagged}
+
+
+def framing_from_args(argv=None, environ=None):
+    """The framing to use: ``--framing X`` / ``--framing=X`` in ``argv``, else ``HOMIE_FRAMING``,
+    else ``"lines"``. Raises ``ValueError`` for anything but ``lines`` or ``length``."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    environ = os.environ if environ is None else environ
+    framing = environ.get("HOMIE_FRAMING") or "lines"
+    for i, arg in enumerate(argv):
+        if arg == "--framing" and i + 1 < len(argv):
+            framing = argv[i + 1]
+        elif arg.startswith("--framing="):
+            framing = arg.split("=", 1)[1]
+    if framing not in _FRAMINGS:
+        raise ValueError("unknown framing %r (expected 'lines' or 'length')" % framing)
+    return framing
+
+
+def _read_exactly(stream, n):
+    """Reads ``n`` bytes, or fewer only at end of input."""
+    data = b""
+    while len(data) < n:
+        chunk = stream.read(n - len(data))
+        if not chunk:
+            break
+        data += chunk
+    return data
+
+
+def read_message(stream, framing="lines"):
+    """Reads one message from binary ``stream``; returns its bytes, or ``None`` at end of input.
+
+    Empty lines are skipped in ``lines`` framing; a truncated ``length`` message counts as end
+    of input (after a warning on stderr).
+    """
+    if framing == "lines":
+        while True:
+            line = stream.readline()
+            if not line:
+                return None
+            if line.strip():
+                return line
+    prefix = _read_exactly(stream, 4)
+    if len(prefix) < 4:
+        if prefix:
+            log("homie_plugin: truncated length prefix at end of input")
+        return None
+    (length,) = struct.unpack("<I", prefix)
+    body = _read_exactly(stream, length)
+    if len(body) < length:
+        log("homie_plugin: truncated message at end of input")
+        return None
+    return body
+
+
+def write_message(stream, message, framing="lines"):
+    """Writes ``message`` (a JSON-serialisable value, or ready ``bytes``) to binary ``stream``
+    in ``framing`` and flushes."""
+    if isinstance(message, bytes):
+        data = message
+    else:
+        data = json.dumps(message, ensure_ascii=False, allow_nan=False).encode("utf-8")
+    if framing == "lines":
+        stream.write(data + b"\n")
+    else:
+        stream.write(struct.pack("<I", len(data)) + data)
+    stream.flush()
+
+
+def _serve(kind, info, handlers):
+    """Answers requests until end of input: ``hello`` itself, other methods via ``handlers``
+    (``method -> callable(params) -> result``). Returns 0."""
+    try:
+        framing = framing_from_args()
+    except ValueError as error:
+        log("homie_plugin:", error)
+        sys.exit(2)
+    stdin, stdout, saved = sys.stdin.buffer, sys.stdout.buffer, sys.stdout
+    sys.stdout = sys.stderr  # print() in plugin code must not corrupt the protocol
+    hello = {"protocol": PROTOCOL, "version": PROTOCOL_VERSION, "features": [],
+             "kind": kind, "info": info}
+    try:
+        while True:
+            raw = read_message(stdin, framing)
+            if raw is None:
+                return 0
+            response = _respond(raw, kind, hello, handlers)
+            try:
+                write_message(stdout, response, framing)
+            except (TypeError, ValueError) as error:  # result not JSON-serialisable (or NaN)
+                response = {"id": response.get("id"), "error": _describe(error)}
+                write_message(stdout, response, framing)
+    except (BrokenPipeError, KeyboardInterrupt):
+        return 0
+    finally:
+        sys.stdout = saved
+
+
+def _describe(error):
+    """``"<ExceptionType>: <message>"``."""
+    return "{}: {}".format(type(error).__name__, error)
+
+
+def _respond(raw, kind, hello, handlers):
+    """The response to one raw request."""
+    try:
+        request = json.loads(raw.decode("utf-8"))
+        if not isinstance(request, dict) or "method" not in request:
+            raise ValueError("a request must be an object with `id` and `method`")
+    except ValueError as error:
+        log("homie_plugin: unreadable request:", error)
+        return {"id": None, "error": "invalid request: " + _describe(error)}
+    rid, method = request.get("id"), request.get("method")
+    if method == "hello":
+        params = request.get("params")
+        if isinstance(params, dict) and params.get("protocol", PROTOCOL) != PROTOCOL:
+            log("homie_plugin: host speaks protocol", params["protocol"])
+        return {"id": rid, "result": hello}
+    handler = handlers.get(method)
+    if handler is None:
+        return {"id": rid, "error": "unknown method `{}` for a {} plugin".format(method, kind)}
+    try:
+        return {"id": rid, "result": handler(request.get("params"))}
+    except Exception as error:  # plugin code failed: report it and keep serving
+        traceback.print_exc(file=sys.stderr)
+        sys.stderr.flush()
+        return {"id": rid, "error": _describe(error)}
+
+
+def run_planner(plan, *, name, version="0.1.0", privileged=False, begin_trial=None):
+    """Serves a planner until the host closes stdin.
+
+    ``plan(request)`` gets a ``PlanRequest`` dict and returns the answer text (a ``str``, see
+    :func:`answer`) or a ``PlanResponse`` dict ``{"text": ...}``. ``begin_trial(start)``, when
+    given, gets each trial's ``TrialStart`` dict (with ``keypaths`` only when ``privileged``).
+    """
+    def plan_handler(request):
+        result = plan(request)
+        if isinstance(result, str):
+            return {"text": result}
+        if isinstance(result, dict) and isinstance(result.get("text"), str):
+            return result
+        raise TypeError("plan must return a str or a dict with a 'text' string, got %r" % (result,))
+
+    def begin_handler(start):
+        if begin_trial is not None:
+            begin_trial(start)
+        return None
+
+    info = {"name": name, "version": version, "api_version": dict(API_VERSION),
+            "privileged": bool(privileged)}
+    return _serve("planner", info, {"begin_trial": begin_handler, "plan": plan_handler})
+
+
+def run_skill(skill, *, name, actions, version="0.1.0"):
+    """Serves a skill until the host closes stdin.
+
+    ``skill.begin(request)`` gets a ``SkillRequest`` dict at the start of each attempt;
+    ``skill.step(observation)`` gets a ``SkillObservation`` dict each control tick and returns a
+    ``SkillCommand`` dict (see :func:`command`); ``skill.end()``, if defined, ends the attempt.
+    ``actions`` lists the actions it implements (``["Go to"]``; spelling as :func:`parse_action`).
+    """
+    canonical = []
+    for action in actions:
+        if parse_action(action) is None:
+            raise ValueError("unknown action %r (expected one of %s)" % (action, ", ".join(ACTIONS)))
+        canonical.append(parse_action(action))
+
+    def step_handler(observation):
+        result = skill.step(observation)
+        if not isinstance(result, dict):
+            raise TypeError("step must return a dict (see homie_plugin.command), got %r" % (result,))
+        return result
+
+    def end_handler(_params):
+        if hasattr(skill, "end"):
+            skill.end()
+        return None
+
+    def begin_handler(request):
+        skill.begin(request)
+        return None
+
+    info = {"name": name, "version": version, "api_version": dict(API_VERSION),
+            "actions": canonical}
+    return _serve("skill", info, {"begin": begin_handler, "step": step_handler, "end": end_handler})

@@ -1,0 +1,196 @@
+//! Process plugins: a Python planner in place of the built-in oracle, both framings, and every
+//! fault fixture contained (crash, hang, garbage, wrong versions).
+
+use homie::experiment::{Experiment, ExperimentError, RunSummary};
+use homie_metrics::TrialScore;
+use homie_tests::root;
+use std::path::Path;
+
+/// Writes a configuration running `tasks` (ids) of the bundled suite with the given planner and
+/// extra TOML, and loads it.
+fn experiment(
+    dir: &Path,
+    planner: &str,
+    only: &[&str],
+    trials: u32,
+    extra: &str,
+) -> Result<Experiment, ExperimentError> {
+    let only: Vec<String> = only.iter().map(|t| format!("\"{t}\"")).collect();
+    let text = format!(
+        "[experiment]\nname = \"p\"\ntasks = [\"{tasks}\"]\ntrials = {trials}\nonly = [{only}]\n\n[planner]\nname = \"{planner}\"\n\n{extra}\n",
+        tasks = root().join("scenes/tasks").display(),
+        only = only.join(", "),
+    );
+    let path = dir.join("config.toml");
+    std::fs::write(&path, text).expect("write config");
+    Experiment::load(&path)
+}
+
+fn plugin(name: &str, script: &Path, options: &str) -> String {
+    format!(
+        "[plugins.{name}]\nkind = \"process\"\ncommand = \"python3\"\nargs = [\"{}\"]\n{options}\n",
+        script.display()
+    )
+}
+
+fn fixture(name: &str) -> std::path::PathBuf {
+    root().join("tests/fixtures/plugins").join(name)
+}
+
+fn run(experiment: &Experiment, dir: &Path) -> RunSummary {
+    experiment
+        .run(&dir.join("run"), false, |_, _| {})
+        .expect("run completes")
+}
+
+#[test]
+fn a_python_keypath_planner_scores_like_the_oracle() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = root().join("plugin-api/python/examples/keypath_planner.py");
+    let experiment = experiment(
+        dir.path(),
+        "py",
+        &["t01", "t03"],
+        1,
+        &plugin("py", &script, ""),
+    )
+    .expect("loads");
+    let summary = run(&experiment, dir.path());
+    for trial in &summary.trials {
+        assert!(
+            TrialScore::of(&trial.record).success,
+            "{} failed: {:?}",
+            trial.record.task_id,
+            trial.record
+        );
+    }
+    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+}
+
+#[test]
+fn length_framing_works_too() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let experiment = experiment(
+        dir.path(),
+        "ender",
+        &["t01"],
+        1,
+        &plugin("ender", &fixture("end_planner.py"), "framing = \"length\""),
+    )
+    .expect("loads");
+    let summary = run(&experiment, dir.path());
+    let record = &summary.trials[0].record;
+    assert!(
+        record.ended_by_planner && record.rounds_used == 1,
+        "{record:?}"
+    );
+    assert_eq!(summary.metrics.overall.sr, Some(0.0));
+}
+
+#[test]
+fn stderr_output_does_not_disturb_the_protocol() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let experiment = experiment(
+        dir.path(),
+        "noisy",
+        &["t01"],
+        1,
+        &plugin("noisy", &fixture("stderr_planner.py"), ""),
+    )
+    .expect("loads");
+    let summary = run(&experiment, dir.path());
+    assert!(summary.trials[0].record.ended_by_planner);
+}
+
+/// Runs two trials with a faulty planner: each trial is aborted with a reason naming the fault,
+/// and the run finishes with both trials recorded.
+fn assert_contained(fixture_name: &str, options: &str, reason: &str) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let experiment = experiment(
+        dir.path(),
+        "bad",
+        &["t01"],
+        2,
+        &plugin("bad", &fixture(fixture_name), options),
+    )
+    .expect("loads");
+    let summary = run(&experiment, dir.path());
+    assert_eq!(summary.trials.len(), 2);
+    for trial in &summary.trials {
+        let aborted = trial.record.aborted.as_deref().unwrap_or("");
+        assert!(
+            aborted.contains(reason),
+            "{fixture_name}: {aborted:?} does not mention {reason:?}"
+        );
+    }
+    assert_eq!(summary.metrics.overall.aborted, 2);
+    assert!(dir.path().join("run/metrics.json").is_file());
+}
+
+#[test]
+fn a_planner_that_crashes_mid_call_aborts_its_trial_and_is_restarted() {
+    assert_contained("crash_planner.py", "", "exited");
+}
+
+#[test]
+fn a_planner_that_hangs_is_cut_off_at_its_deadline() {
+    assert_contained(
+        "hang_planner.py",
+        "timeout_seconds = 0.5",
+        "no answer within 0.5 s",
+    );
+}
+
+#[test]
+fn a_planner_that_writes_garbage_is_rejected() {
+    assert_contained("garbage_planner.py", "", "invalid answer");
+}
+
+#[test]
+fn incompatible_plugins_are_refused_at_load_with_a_clear_error() {
+    for (name, expected) in [
+        ("wrong_version_planner.py", "incompatible"),
+        ("wrong_api_planner.py", "API 99.0"),
+    ] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let experiment = experiment(
+            dir.path(),
+            "bad",
+            &["t01"],
+            1,
+            &plugin("bad", &fixture(name), ""),
+        )
+        .expect("loads");
+        let error = match experiment.run(&dir.path().join("run"), false, |_, _| {}) {
+            Err(error) => error.to_string(),
+            Ok(_) => panic!("{name} was accepted"),
+        };
+        assert!(error.contains(expected), "{name}: {error}");
+    }
+}
+
+#[test]
+fn a_skill_that_crashes_fails_its_subtask_and_is_restarted_per_attempt() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let extra = format!(
+        "[skills]\ngo_to = \"crashy\"\n\n{}",
+        plugin("crashy", &fixture("crash_skill.py"), "")
+    );
+    let experiment = experiment(dir.path(), "oracle", &["t01"], 1, &extra).expect("loads");
+    let summary = run(&experiment, dir.path());
+    let record = &summary.trials[0].record;
+    let go_to: Vec<_> = record
+        .attempts
+        .iter()
+        .filter(|a| a.action == homie_plugin_api::Action::GoTo)
+        .collect();
+    assert!(
+        go_to.len() >= 3 && go_to.iter().all(|a| !a.success),
+        "{:?}",
+        record.attempts
+    );
+    let journal =
+        std::fs::read_to_string(dir.path().join("run/journals/t01-1.jsonl")).expect("journal");
+    assert!(journal.contains("exited"), "the crash reason is recorded");
+    assert!(journal.contains("Unable to go to, the subtask is too difficult to perform"));
+}
