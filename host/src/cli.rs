@@ -29,6 +29,24 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run the conformance battery on a plugin: a built-in one, or a `[plugins.*]` entry of
+    /// `--config`. Exits with status 1 when a check fails.
+    Conformance {
+        /// The plugin's name.
+        plugin: String,
+        /// A configuration declaring the plugin.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Also write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Episodes for the memory-growth check.
+        #[arg(long, default_value_t = 100)]
+        episodes: u32,
+        /// Latency budget: largest 99th percentile of one call, ms.
+        #[arg(long, default_value_t = 20.0)]
+        p99_ms: f64,
+    },
     /// Inspect plugins.
     Plugins {
         /// What to do with them.
@@ -141,6 +159,10 @@ pub enum CliError {
     /// Running failed.
     #[error("{0}")]
     Run(String),
+    /// The command ran and its verdict is negative (e.g. a conformance check failed); the text
+    /// is the full report.
+    #[error("{0}")]
+    Failed(String),
 }
 
 impl CliError {
@@ -148,7 +170,7 @@ impl CliError {
     pub fn exit_code(&self) -> i32 {
         match self {
             CliError::Input(_) => 2,
-            CliError::Run(_) => 1,
+            CliError::Run(_) | CliError::Failed(_) => 1,
         }
     }
 }
@@ -217,5 +239,35 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
         Command::Plugins {
             command: PluginsCommand::List { config },
         } => plugins_table(config.as_deref()),
+        Command::Conformance {
+            plugin,
+            config,
+            json,
+            episodes,
+            p99_ms,
+        } => {
+            let config = config
+                .map(|path| crate::experiment::config::load(&path))
+                .transpose()
+                .map_err(|e| CliError::Input(e.to_string()))?;
+            let mut subject = crate::conformance::load_subject(&plugin, config.as_ref())
+                .map_err(CliError::Input)?;
+            let budgets = crate::conformance::Budgets {
+                episodes,
+                p99_ms,
+                ..crate::conformance::Budgets::default()
+            };
+            let report = crate::conformance::check(&mut subject, &budgets);
+            if let Some(path) = json {
+                let text = serde_json::to_string_pretty(&report).unwrap_or_default();
+                std::fs::write(&path, text + "\n")
+                    .map_err(|e| CliError::Run(format!("cannot write {}: {e}", path.display())))?;
+            }
+            if report.passed {
+                Ok(report.table())
+            } else {
+                Err(CliError::Failed(report.table()))
+            }
+        }
     }
 }

@@ -4,6 +4,7 @@
 //! scores the result. See `ARCHITECTURE.md` in the repository for the flow of one trial.
 
 pub mod cli;
+pub mod conformance;
 pub mod experiment;
 pub mod goals;
 pub mod ground;

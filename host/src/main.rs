@@ -15,6 +15,10 @@ fn main() {
     let cli = homie::cli::Cli::parse();
     match homie::cli::run(cli) {
         Ok(text) => print!("{text}"),
+        Err(homie::cli::CliError::Failed(report)) => {
+            print!("{report}");
+            std::process::exit(1);
+        }
         Err(error) => {
             eprintln!("error: {error}");
             std::process::exit(error.exit_code());

@@ -435,7 +435,8 @@ pub fn run_trial(
                         let seed = spec.seed ^ u64::from(round).wrapping_mul(0xA24B_AED4_963E_E407);
                         let execution = execute(
                             &mut world,
-                            skill,
+                            skill.skill.as_mut(),
+                            &skill.info.name,
                             &grounded,
                             &settings.execution,
                             settings.criteria,

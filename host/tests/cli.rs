@@ -161,3 +161,83 @@ fn an_unsupported_plugin_kind_is_a_config_error() {
         "{stderr}"
     );
 }
+
+fn plugin_config(dir: &Path, script: &Path) -> String {
+    write(
+        dir,
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"x\"\ntasks = [\"t\"]\n\n[planner]\nname = \"oracle\"\n\n[plugins.subject]\nkind = \"process\"\ncommand = \"python3\"\nargs = [\"{}\"]\n",
+            script.display()
+        ),
+    )
+}
+
+#[test]
+fn conformance_passes_a_python_planner_and_writes_a_json_report() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = plugin_config(
+        dir.path(),
+        &repo().join("plugin-api/python/examples/keypath_planner.py"),
+    );
+    let json = dir.path().join("report.json");
+    let out = homie(&[
+        "conformance",
+        "subject",
+        "--config",
+        &config,
+        "--episodes",
+        "5",
+        "--json",
+        &json.display().to_string(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("result: PASS") && stdout.contains("answer in EMMOE format"),
+        "{stdout}"
+    );
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("report")).expect("json");
+    assert_eq!(report["passed"], serde_json::Value::Bool(true));
+    assert_eq!(report["kind"], "planner");
+}
+
+#[test]
+fn conformance_fails_a_crashing_planner_with_status_1() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = plugin_config(
+        dir.path(),
+        &repo().join("tests/fixtures/plugins/crash_planner.py"),
+    );
+    let out = homie(&[
+        "conformance",
+        "subject",
+        "--config",
+        &config,
+        "--episodes",
+        "3",
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains("FAIL  answers a canonical round") && stdout.contains("result: FAIL"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn conformance_of_a_builtin_skill_passes() {
+    let out = homie(&["conformance", "navigate", "--episodes", "5"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    assert!(
+        stdout.contains("go to: fails cleanly on a walled-in target"),
+        "{stdout}"
+    );
+}

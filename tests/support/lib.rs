@@ -157,7 +157,8 @@ pub fn execute_direct(
         .expect("a skill for the action");
     execute(
         world,
-        skill,
+        skill.skill.as_mut(),
+        &skill.info.name,
         &grounded,
         &ExecutionLimits::default(),
         Default::default(),

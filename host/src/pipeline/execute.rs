@@ -4,11 +4,11 @@
 use super::checks::Grounded;
 use super::feedback::sentence;
 use super::verify::{Baseline, SuccessCriteria, verify};
-use crate::plugins::{LoadedSkill, guarded};
+use crate::plugins::guarded;
 use crate::world::{EntityId, World};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::{
-    Action, ArmCommand, GripperCommand, SkillCommand, SkillRequest, SkillStatus,
+    Action, ArmCommand, GripperCommand, Skill, SkillCommand, SkillRequest, SkillStatus,
 };
 use serde::{Deserialize, Serialize};
 
@@ -93,10 +93,12 @@ pub struct Execution {
     pub feedback: Option<String>,
 }
 
-/// Runs one subtask with up to the allowed attempts.
+/// Runs one subtask with up to the allowed attempts of `skill` (named `skill_name` in the
+/// records).
 pub fn execute(
     world: &mut World,
-    skill: &mut LoadedSkill,
+    skill: &mut dyn Skill,
+    skill_name: &str,
     grounded: &Grounded,
     limits: &ExecutionLimits,
     criteria: SuccessCriteria,
@@ -129,6 +131,7 @@ pub fn execute(
         let log = run_attempt(
             world,
             skill,
+            skill_name,
             action,
             target,
             grounded.place,
@@ -166,7 +169,8 @@ pub fn execute(
 #[allow(clippy::too_many_arguments)]
 fn run_attempt(
     world: &mut World,
-    skill: &mut LoadedSkill,
+    skill: &mut dyn Skill,
+    skill_name: &str,
     action: Action,
     target: EntityId,
     place: Option<EntityId>,
@@ -194,7 +198,7 @@ fn run_attempt(
     };
     let mut log = AttemptLog {
         attempt,
-        skill: skill.info.name.clone(),
+        skill: skill_name.to_string(),
         ticks: 0,
         end: AttemptEnd::Timeout,
         reason: None,
@@ -203,11 +207,11 @@ fn run_attempt(
         reset_ticks: 0,
         base_path: 0.0,
     };
-    match guarded(|| skill.skill.begin(&request)) {
+    match guarded(|| skill.begin(&request)) {
         Ok(Ok(())) => {
             for tick in 0..budget {
                 let observation = world.skill_observation(tick, target, place);
-                let command = match guarded(|| skill.skill.step(&observation)) {
+                let command = match guarded(|| skill.step(&observation)) {
                     Ok(Ok(command)) => command,
                     Ok(Err(error)) => {
                         log.end = AttemptEnd::PluginError;
@@ -250,7 +254,7 @@ fn run_attempt(
             log.reason = Some(panic);
         }
     }
-    if let Err(panic) = guarded(|| skill.skill.end()) {
+    if let Err(panic) = guarded(|| skill.end()) {
         log.reason.get_or_insert(panic);
     }
     log.reset_ticks = reset_arm(world, limits.reset_ticks);

@@ -1,0 +1,409 @@
+//! The skill battery.
+
+use super::measure::{Recording, latency, resident_kib};
+use super::{Budgets, Check, Report, micro_scene};
+use crate::ground::resolve;
+use crate::pipeline::checks::Grounded;
+use crate::pipeline::execute::{AttemptEnd, Execution, ExecutionLimits, execute};
+use crate::plugins::guarded;
+use crate::scene::Scene;
+use crate::world::World;
+use homie_plugin_api::{
+    API_VERSION, Action, RobotSpec, Skill, SkillObservation, SkillRequest, Subtask,
+};
+use std::f64::consts::{FRAC_PI_2, PI};
+use std::sync::Arc;
+
+/// A situation on the micro-scene: where the robot starts, what built-in skills do first, and the
+/// subtask the plugin must then perform (or fail cleanly).
+struct Case {
+    start: [f64; 3],
+    setup: Vec<Subtask>,
+    subtask: Subtask,
+    what: &'static str,
+}
+
+/// In front of the table with the block.
+const AT_TABLE: [f64; 3] = [3.0, 3.45, FRAC_PI_2];
+/// In front of the drawer.
+const AT_DRAWER: [f64; 3] = [4.3, 1.4, -FRAC_PI_2];
+
+/// The canonical success case and the failure case of an action.
+fn cases(action: Action) -> Option<(Case, Case)> {
+    let case = |start, setup: &[Subtask], subtask: Subtask, what| Case {
+        start,
+        setup: setup.to_vec(),
+        subtask,
+        what,
+    };
+    let pick_block = Subtask::new(Action::Pick, "block");
+    let open_drawer = Subtask::new(Action::Open, "drawer");
+    Some(match action {
+        Action::GoTo => (
+            case(
+                [4.0, 2.5, 0.0],
+                &[],
+                Subtask::new(Action::GoTo, "table"),
+                "go to the table",
+            ),
+            case(
+                [4.0, 2.5, 0.0],
+                &[],
+                Subtask::new(Action::GoTo, "safe"),
+                "a walled-in target",
+            ),
+        ),
+        Action::Pick => (
+            case(
+                AT_TABLE,
+                &[],
+                pick_block.clone(),
+                "pick the block from the table",
+            ),
+            case(
+                [2.75, 1.4, PI],
+                &[],
+                Subtask::new(Action::Pick, "coin"),
+                "an object out of reach",
+            ),
+        ),
+        Action::Put => (
+            case(
+                AT_TABLE,
+                &[pick_block.clone()],
+                Subtask::put("block", "table"),
+                "put the block on the table",
+            ),
+            case(
+                AT_TABLE,
+                &[pick_block, Subtask::new(Action::GoTo, "drawer")],
+                Subtask::put("block", "drawer"),
+                "a closed container",
+            ),
+        ),
+        Action::Open => (
+            case(AT_DRAWER, &[], open_drawer.clone(), "open the drawer"),
+            case(
+                [4.3, 2.6, -FRAC_PI_2],
+                &[],
+                open_drawer,
+                "a drawer out of reach",
+            ),
+        ),
+        Action::Close => (
+            case(
+                AT_DRAWER,
+                &[open_drawer.clone()],
+                Subtask::new(Action::Close, "drawer"),
+                "close the drawer",
+            ),
+            case(
+                AT_DRAWER,
+                &[open_drawer, Subtask::new(Action::GoTo, "table")],
+                Subtask::new(Action::Close, "drawer"),
+                "a drawer out of reach",
+            ),
+        ),
+        Action::End => return None,
+    })
+}
+
+fn limits(budgets: &Budgets) -> ExecutionLimits {
+    ExecutionLimits {
+        attempts: 1,
+        put_attempts: 1,
+        navigation_ticks: budgets.ticks * 2,
+        manipulation_ticks: budgets.ticks,
+        ..ExecutionLimits::default()
+    }
+}
+
+fn grounded(world: &World, subtask: &Subtask) -> Grounded {
+    Grounded {
+        subtask: subtask.clone(),
+        target: subtask.target.as_deref().and_then(|t| resolve(world, t)),
+        place: subtask.place.as_deref().and_then(|p| resolve(world, p)),
+        model: None,
+    }
+}
+
+/// Runs a case: the set-up with built-in skills, then the plugin. Returns the plugin's execution
+/// and its recorded commands and step durations, or why the set-up failed.
+fn run_case(
+    scene: &Arc<Scene>,
+    case: &Case,
+    skill: &mut dyn Skill,
+    budgets: &Budgets,
+) -> Result<(Execution, Vec<String>, Vec<std::time::Duration>), String> {
+    let mut world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
+    let limits = limits(budgets);
+    for step in &case.setup {
+        let name = match step.action {
+            Action::GoTo => "navigate",
+            other => other.lower(),
+        };
+        let Some(builtin) = homie_skills::builtin_skill(name) else {
+            return Err(format!("no built-in skill for set-up step {step}"));
+        };
+        let mut builtin = builtin;
+        let subtask = grounded(&world, step);
+        let setup = execute(
+            &mut world,
+            builtin.as_mut(),
+            name,
+            &subtask,
+            &limits,
+            Default::default(),
+            1,
+        );
+        if !setup.success {
+            return Err(format!("set-up step {step} failed"));
+        }
+    }
+    let mut recording = Recording::new(skill);
+    let name = recording.info().name;
+    let subtask = grounded(&world, &case.subtask);
+    let execution = execute(
+        &mut world,
+        &mut recording,
+        &name,
+        &subtask,
+        &limits,
+        Default::default(),
+        7,
+    );
+    Ok((execution, recording.commands, recording.durations))
+}
+
+/// Observations no skill should crash on.
+fn hostile(observation: &SkillObservation) -> Vec<(&'static str, SkillObservation)> {
+    let mut nan = observation.clone();
+    nan.base = [f64::NAN; 3];
+    nan.arm = [f64::NAN; 5];
+    nan.grasp_point = [f64::NAN; 3];
+    let mut empty = observation.clone();
+    empty.lidar.ranges.clear();
+    let mut extreme = observation.clone();
+    extreme.base = [1e12, -1e12, 1e6];
+    extreme.target.position = [-1e12, 1e12, 1e9];
+    extreme.lidar.ranges.iter_mut().for_each(|r| *r = 0.0);
+    let mut infinite = observation.clone();
+    infinite.target.position = [f64::INFINITY, f64::NEG_INFINITY, 0.0];
+    infinite.target.joint_position = Some(f64::NAN);
+    vec![
+        ("NaN", nan),
+        ("empty lidar", empty),
+        ("extreme values", extreme),
+        ("infinities", infinite),
+    ]
+}
+
+/// A request and an observation of the micro-scene for `action`'s success case.
+fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObservation)> {
+    let (case, _) = cases(action)?;
+    let world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
+    let target = case
+        .subtask
+        .target
+        .as_deref()
+        .and_then(|t| resolve(&world, t))?;
+    let place = case
+        .subtask
+        .place
+        .as_deref()
+        .and_then(|p| resolve(&world, p));
+    let request = SkillRequest {
+        action,
+        target: world.target_info(target),
+        place: place.map(|p| world.target_info(p)),
+        robot: world.robot().spec.clone(),
+        map: world.occupancy_grid(),
+        budget_ticks: 300,
+        attempt: 1,
+        seed: 3,
+    };
+    Some((request, world.skill_observation(0, target, place)))
+}
+
+/// Runs the battery on a skill.
+pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
+    let info = match guarded(|| skill.info()) {
+        Ok(info) => info,
+        Err(panic) => {
+            return Report::new(
+                "?".to_string(),
+                "skill",
+                vec![Check::new("metadata", false, panic)],
+                None,
+                None,
+            );
+        }
+    };
+    let mut checks = vec![
+        Check::new(
+            "metadata",
+            !info.name.trim().is_empty()
+                && !info.actions.is_empty()
+                && !info.actions.contains(&Action::End),
+            format!("name `{}`, actions {:?}", info.name, info.actions),
+        ),
+        Check::new(
+            "api version",
+            API_VERSION.accepts(info.api_version),
+            format!("plugin {} / host {API_VERSION}", info.api_version),
+        ),
+    ];
+    let scene = match micro_scene() {
+        Ok(scene) => Arc::new(scene),
+        Err(error) => {
+            checks.push(Check::new("micro-scene", false, error.to_string()));
+            return Report::new(info.name, "skill", checks, None, None);
+        }
+    };
+    let mut durations = Vec::new();
+    for action in [
+        Action::GoTo,
+        Action::Pick,
+        Action::Put,
+        Action::Open,
+        Action::Close,
+    ] {
+        let label = action.lower();
+        let Some((ok, fail)) = cases(action) else {
+            continue;
+        };
+        if !info.actions.contains(&action) {
+            checks.push(Check::skip(
+                format!("{label}: {}", ok.what),
+                "action not declared",
+            ));
+            continue;
+        }
+        match run_case(&scene, &ok, skill, budgets) {
+            Ok((execution, commands, times)) => {
+                let attempt = execution.attempts.first();
+                let ticks = attempt.map_or(0, |a| a.ticks);
+                checks.push(Check::new(
+                    format!("{label}: {}", ok.what),
+                    execution.success,
+                    attempt.map_or("no attempt".to_string(), |a| {
+                        format!(
+                            "{ticks} ticks, {:?}{}",
+                            a.end,
+                            a.reason
+                                .as_ref()
+                                .map(|r| format!(": {r}"))
+                                .unwrap_or_default()
+                        )
+                    }),
+                ));
+                let clamped = attempt.map_or(0, |a| a.clamped_ticks);
+                checks.push(Check::new(
+                    format!("{label}: commands within limits"),
+                    clamped == 0,
+                    format!("{clamped} of {ticks} ticks clamped"),
+                ));
+                durations.extend(times);
+                let again = run_case(&scene, &ok, skill, budgets).map(|(_, c, _)| c);
+                checks.push(Check::new(
+                    format!("{label}: deterministic"),
+                    again.as_ref() == Ok(&commands),
+                    format!("{} commands replayed", commands.len()),
+                ));
+            }
+            Err(setup) => checks.push(Check::new(format!("{label}: {}", ok.what), false, setup)),
+        }
+        match run_case(&scene, &fail, skill, budgets) {
+            Ok((execution, _, times)) => {
+                durations.extend(times);
+                let end = execution.attempts.first().map(|a| a.end.clone());
+                let passed = !execution.success && end == Some(AttemptEnd::Failed);
+                let detail = match (&end, execution.success) {
+                    (_, true) => "succeeded on an impossible case".to_string(),
+                    (Some(AttemptEnd::Failed), _) => "reported failure".to_string(),
+                    (Some(AttemptEnd::Timeout), _) => {
+                        "ran out of time instead of reporting failure".to_string()
+                    }
+                    (Some(other), _) => format!("ended {other:?}"),
+                    (None, _) => "no attempt".to_string(),
+                };
+                checks.push(Check::new(
+                    format!("{label}: fails cleanly on {}", fail.what),
+                    passed,
+                    detail,
+                ));
+            }
+            Err(setup) => checks.push(Check::new(
+                format!("{label}: fails cleanly on {}", fail.what),
+                false,
+                setup,
+            )),
+        }
+    }
+    let declared = info.actions.iter().copied().find(|a| *a != Action::End);
+    let mut memory = None;
+    if let Some((request, observation)) = declared.and_then(|a| sample(&scene, a)) {
+        let mut crashed = Vec::new();
+        for (what, hostile) in hostile(&observation) {
+            let outcome = guarded(|| {
+                let _ = skill.begin(&request);
+                let result = skill.step(&hostile).map(|_| ());
+                skill.end();
+                result
+            });
+            if let Err(panic) = outcome {
+                crashed.push(format!("{what}: {panic}"));
+            }
+        }
+        checks.push(Check::new(
+            "hostile observations",
+            crashed.is_empty(),
+            if crashed.is_empty() {
+                "NaN, empty, extreme and infinite values handled".to_string()
+            } else {
+                crashed.join("; ")
+            },
+        ));
+        let run_episode = |skill: &mut dyn Skill| {
+            guarded(|| {
+                let _ = skill.begin(&request);
+                for tick in 0..30 {
+                    let mut o = observation.clone();
+                    o.tick = tick;
+                    let _ = skill.step(&o);
+                }
+                skill.end();
+            })
+        };
+        let warmup = (budgets.episodes / 10).max(1);
+        let mut faults = 0;
+        for _ in 0..warmup {
+            faults += usize::from(run_episode(skill).is_err());
+        }
+        let before = resident_kib();
+        for _ in 0..budgets.episodes {
+            faults += usize::from(run_episode(skill).is_err());
+        }
+        memory = before.zip(resident_kib()).map(|(b, a)| a - b);
+        checks.push(Check::new(
+            format!("{} episodes", budgets.episodes),
+            faults == 0 && memory.is_none_or(|m| m <= budgets.memory_growth_kib as i64),
+            format!(
+                "{faults} faults, memory growth {}",
+                memory.map_or("unknown".to_string(), |m| format!(
+                    "{m} KiB (budget {} KiB)",
+                    budgets.memory_growth_kib
+                ))
+            ),
+        ));
+    }
+    let latency = latency(&durations);
+    if let Some(l) = latency {
+        checks.push(Check::new(
+            "step latency",
+            l.p99_us <= budgets.p99_ms * 1000.0,
+            format!("p99 {:.1} µs (budget {:.1} ms)", l.p99_us, budgets.p99_ms),
+        ));
+    }
+    Report::new(info.name, "skill", checks, latency, memory)
+}
