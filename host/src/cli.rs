@@ -127,24 +127,28 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
     if let Some(path) = config {
         let config =
             crate::experiment::config::load(path).map_err(|e| CliError::Input(e.to_string()))?;
-        for name in config.file.plugins.keys() {
-            let Some(process) = config.process_plugin(name, 10.0) else {
-                continue;
+        for (name, entry) in &config.file.plugins {
+            let transport = entry.kind.get_ref().as_str();
+            let described = match config.process_plugin(name, 10.0) {
+                Some(process) => crate::plugins::process::Connection::new(process)
+                    .handshake_any()
+                    .map_err(|e| e.to_string()),
+                None => crate::plugins::native::describe(name, entry, &config)
+                    .map_err(|e| e.to_string()),
             };
-            let row = match crate::plugins::process::Connection::new(process).handshake_any() {
+            rows.push(match described {
                 Ok((kind, version, api, actions)) => {
-                    plugin_row(name, "process", &kind, &version, &api, &actions)
+                    plugin_row(name, transport, &kind, &version, &api, &actions)
                 }
                 Err(error) => plugin_row(
                     name,
-                    "process",
+                    transport,
                     "?",
                     "?",
                     "?",
                     &format!("unavailable: {error}"),
                 ),
-            };
-            rows.push(row);
+            });
         }
     }
     Ok(rows.join("\n") + "\n")

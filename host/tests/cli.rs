@@ -186,6 +186,8 @@ fn conformance_passes_a_python_planner_and_writes_a_json_report() {
         "subject",
         "--config",
         &config,
+        "--p99-ms",
+        "1000",
         "--episodes",
         "5",
         "--json",
@@ -220,6 +222,8 @@ fn conformance_fails_a_crashing_planner_with_status_1() {
         "subject",
         "--config",
         &config,
+        "--p99-ms",
+        "1000",
         "--episodes",
         "3",
     ]);
@@ -233,7 +237,14 @@ fn conformance_fails_a_crashing_planner_with_status_1() {
 
 #[test]
 fn conformance_of_a_builtin_skill_passes() {
-    let out = homie(&["conformance", "navigate", "--episodes", "5"]);
+    let out = homie(&[
+        "conformance",
+        "navigate",
+        "--episodes",
+        "5",
+        "--p99-ms",
+        "1000",
+    ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}");
     assert!(

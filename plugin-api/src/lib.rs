@@ -15,8 +15,10 @@
 
 pub mod action;
 pub mod error;
+pub mod ffi;
 pub mod kinematics;
 pub mod planner;
+pub mod serve;
 pub mod skill;
 pub mod text;
 

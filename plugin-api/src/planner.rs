@@ -232,3 +232,18 @@ pub trait Planner: Send {
     /// Answers one round.
     fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError>;
 }
+
+/// A boxed planner (a `Box<dyn Planner>`, say) is a planner.
+impl<T: Planner + ?Sized> Planner for Box<T> {
+    fn info(&self) -> PlannerInfo {
+        (**self).info()
+    }
+
+    fn begin_trial(&mut self, start: &TrialStart) -> Result<(), PluginError> {
+        (**self).begin_trial(start)
+    }
+
+    fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError> {
+        (**self).plan(request)
+    }
+}

@@ -332,6 +332,25 @@ pub trait Skill: Send {
     fn end(&mut self) {}
 }
 
+/// A boxed skill (a `Box<dyn Skill>`, say) is a skill.
+impl<T: Skill + ?Sized> Skill for Box<T> {
+    fn info(&self) -> SkillInfo {
+        (**self).info()
+    }
+
+    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
+        (**self).begin(request)
+    }
+
+    fn step(&mut self, observation: &SkillObservation) -> Result<SkillCommand, PluginError> {
+        (**self).step(observation)
+    }
+
+    fn end(&mut self) {
+        (**self).end()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

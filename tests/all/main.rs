@@ -4,5 +4,6 @@ mod determinism;
 mod errors;
 mod experiment;
 mod faults;
+mod native;
 mod process;
 mod skills;

@@ -194,3 +194,27 @@ fn a_skill_that_crashes_fails_its_subtask_and_is_restarted_per_attempt() {
     assert!(journal.contains("exited"), "the crash reason is recorded");
     assert!(journal.contains("Unable to go to, the subtask is too difficult to perform"));
 }
+
+#[test]
+fn a_python_pick_skill_scores_like_the_builtin() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = root().join("plugin-api/python/examples/pick_skill.py");
+    let extra = format!(
+        "[skills]\npick = \"py-pick\"\n\n{}",
+        plugin("py-pick", &script, "timeout_seconds = 5")
+    );
+    let experiment = experiment(dir.path(), "oracle", &["t01", "t03"], 1, &extra).expect("loads");
+    let summary = run(&experiment, dir.path());
+    assert_eq!(
+        summary.metrics.overall.sr,
+        Some(1.0),
+        "{:?}",
+        summary.trials.iter().map(|t| &t.record).collect::<Vec<_>>()
+    );
+    let journal =
+        std::fs::read_to_string(dir.path().join("run/journals/t03-1.jsonl")).expect("journal");
+    assert!(
+        journal.contains("\"skill\":\"py-pick\""),
+        "the Python skill ran the picks"
+    );
+}

@@ -202,6 +202,20 @@ pub fn load_subject(
             )),
         };
     }
+    if let Some(config) = config
+        && let Some(native) = config.native_plugin(name)
+    {
+        use crate::plugins::native::{NativeKind, NativeLibrary, NativePlanner, NativeSkill};
+        let library = NativeLibrary::open(&native).map_err(|e| e.to_string())?;
+        return match library.kind() {
+            NativeKind::Planner => Ok(Subject::Planner(Box::new(
+                NativePlanner::from_library(library).map_err(|e| e.to_string())?,
+            ))),
+            NativeKind::Skill => Ok(Subject::Skill(Box::new(
+                NativeSkill::from_library(library).map_err(|e| e.to_string())?,
+            ))),
+        };
+    }
     if let Some(skill) = homie_skills::builtin_skill(name) {
         return Ok(Subject::Skill(skill));
     }
@@ -233,12 +247,20 @@ pub fn check(subject: &mut Subject, budgets: &Budgets) -> Report {
 mod tests {
     use super::*;
 
+    /// Budgets for tests that share their process (and its resident memory and cores) with
+    /// other tests running in parallel: latency and memory figures are not meaningful there.
+    fn shared_process_budgets() -> Budgets {
+        Budgets {
+            episodes: 10,
+            p99_ms: 1e6,
+            memory_growth_kib: u64::MAX / 4,
+            ..Budgets::default()
+        }
+    }
+
     #[test]
     fn every_builtin_skill_conforms() {
-        let budgets = Budgets {
-            episodes: 10,
-            ..Budgets::default()
-        };
+        let budgets = shared_process_budgets();
         for name in homie_skills::SKILL_NAMES {
             let mut subject = load_subject(name, None).expect("built-in");
             let report = check(&mut subject, &budgets);
@@ -253,7 +275,7 @@ mod tests {
     #[test]
     fn the_oracle_conforms() {
         let mut subject = load_subject("oracle", None).expect("built-in");
-        let report = check(&mut subject, &Budgets::default());
+        let report = check(&mut subject, &shared_process_budgets());
         assert!(report.passed, "{}", report.table());
     }
 

@@ -70,7 +70,7 @@ fn cases(action: Action) -> Option<(Case, Case)> {
         Action::Put => (
             case(
                 AT_TABLE,
-                &[pick_block.clone()],
+                std::slice::from_ref(&pick_block),
                 Subtask::put("block", "table"),
                 "put the block on the table",
             ),
@@ -93,7 +93,7 @@ fn cases(action: Action) -> Option<(Case, Case)> {
         Action::Close => (
             case(
                 AT_DRAWER,
-                &[open_drawer.clone()],
+                std::slice::from_ref(&open_drawer),
                 Subtask::new(Action::Close, "drawer"),
                 "close the drawer",
             ),

@@ -1,6 +1,7 @@
 //! The experiment configuration file (`config.toml`): which tasks, how many trials, which planner
 //! and skills, and the loop's limits. Relative paths are resolved against the file's directory.
 
+use crate::plugins::native::NativeConfig;
 use crate::plugins::process::{Framing, ProcessConfig};
 use crate::source::{Source, SourceError};
 use crate::trial::TrialSettings;
@@ -34,7 +35,7 @@ pub struct ConfigFile {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PluginEntry {
-    /// Transport: `process`.
+    /// Transport: `process` or `native`.
     pub kind: Spanned<String>,
     /// Program to run (process): a name looked up on PATH, or a path relative to the config file.
     pub command: Option<String>,
@@ -48,6 +49,10 @@ pub struct PluginEntry {
     pub timeout_seconds: Option<f64>,
     /// Deadline of the start-up handshake, s (default 10).
     pub startup_seconds: Option<f64>,
+    /// The dynamic library (native), relative to the config file.
+    pub path: Option<String>,
+    /// The sha256 (64 hex digits) the library must have (native); checked before loading.
+    pub sha256: Option<String>,
 }
 
 /// `[experiment]`.
@@ -310,22 +315,51 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
                         "a process plugin needs a command",
                     ));
                 }
+                if entry.path.is_some() || entry.sha256.is_some() {
+                    return Err(source.error(
+                        &entry.kind,
+                        &format!("{field}.path"),
+                        "`path` and `sha256` are for native plugins; a process plugin takes `command` and `args`",
+                    ));
+                }
             }
-            "native" | "wasm" => {
+            "native" => {
+                if entry.path.as_deref().is_none_or(|p| p.trim().is_empty()) {
+                    return Err(source.error(
+                        &entry.kind,
+                        &format!("{field}.path"),
+                        "a native plugin needs a path to its dynamic library",
+                    ));
+                }
+                if entry.command.is_some() || !entry.args.is_empty() {
+                    return Err(source.error(
+                        &entry.kind,
+                        &format!("{field}.command"),
+                        "`command` and `args` are for process plugins; a native plugin takes `path`",
+                    ));
+                }
+                if let Some(hash) = &entry.sha256
+                    && !(hash.len() == 64 && hash.chars().all(|c| c.is_ascii_hexdigit()))
+                {
+                    return Err(source.error(
+                        &entry.kind,
+                        &format!("{field}.sha256"),
+                        "must be 64 hexadecimal digits",
+                    ));
+                }
+            }
+            "wasm" => {
                 return Err(source.error(
                     &entry.kind,
                     &format!("{field}.kind"),
-                    format!(
-                        "`{}` plugins are not supported by this host yet (use `process`)",
-                        entry.kind.get_ref()
-                    ),
+                    "`wasm` plugins are not supported by this host yet (use `process` or `native`)",
                 ));
             }
             other => {
                 return Err(source.error(
                     &entry.kind,
                     &format!("{field}.kind"),
-                    format!("unknown plugin kind `{other}` (expected process)"),
+                    format!("unknown plugin kind `{other}` (expected process or native)"),
                 ));
             }
         }
@@ -381,6 +415,9 @@ impl Config {
     /// How to start the `[plugins.NAME]` entry `name` as a process, when it is one.
     pub fn process_plugin(&self, name: &str, default_timeout: f64) -> Option<ProcessConfig> {
         let entry = self.file.plugins.get(name)?;
+        if entry.kind.get_ref() != "process" {
+            return None;
+        }
         let base = self.path.parent().unwrap_or_else(|| Path::new("."));
         let directory = if base.as_os_str().is_empty() {
             PathBuf::from(".")
@@ -401,6 +438,25 @@ impl Config {
             framing: entry.framing,
             call_timeout: Duration::from_secs_f64(entry.timeout_seconds.unwrap_or(default_timeout)),
             startup_timeout: Duration::from_secs_f64(entry.startup_seconds.unwrap_or(10.0)),
+        })
+    }
+
+    /// How to load the `[plugins.NAME]` entry `name` as a native library, when it is one.
+    pub fn native_plugin(&self, name: &str) -> Option<NativeConfig> {
+        self.native_config(name, self.file.plugins.get(name)?)
+    }
+
+    /// How to load `entry` (the `[plugins.NAME]` entry `name`) as a native library, when it is
+    /// one: its path resolved against the config file's directory.
+    pub fn native_config(&self, name: &str, entry: &PluginEntry) -> Option<NativeConfig> {
+        if entry.kind.get_ref() != "native" {
+            return None;
+        }
+        let base = self.path.parent().unwrap_or_else(|| Path::new("."));
+        Some(NativeConfig {
+            name: name.to_string(),
+            path: base.join(entry.path.as_deref()?),
+            sha256: entry.sha256.as_ref().map(|h| h.trim().to_ascii_lowercase()),
         })
     }
 
@@ -471,5 +527,38 @@ mod tests {
         let text = MINIMAL.replace("name = \"x\"\n", "name = \"x\"\ntrials = 0\n");
         let err = load(&write(dir.path(), &text)).expect_err("zero trials");
         assert_eq!(err.field, "experiment.trials", "{err}");
+    }
+
+    #[test]
+    fn native_entries_need_a_path_and_a_well_formed_hash() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let with = |entry: &str| format!("{MINIMAL}\n[plugins.n]\nkind = \"native\"\n{entry}\n");
+        let config = load(&write(
+            dir.path(),
+            &with(&format!(
+                "path = \"lib/libn.so\"\nsha256 = \"{}\"",
+                "AB".repeat(32)
+            )),
+        ))
+        .expect("valid");
+        let native = config.native_plugin("n").expect("a native entry");
+        assert_eq!(native.path, dir.path().join("lib/libn.so"));
+        assert_eq!(native.sha256, Some("ab".repeat(32)));
+        assert!(config.process_plugin("n", 1.0).is_none());
+
+        let err = load(&write(dir.path(), &with(""))).expect_err("no path");
+        assert_eq!(err.field, "plugins.n.path", "{err}");
+        let err = load(&write(
+            dir.path(),
+            &with("path = \"x.so\"\nsha256 = \"abc\""),
+        ))
+        .expect_err("short hash");
+        assert_eq!(err.field, "plugins.n.sha256", "{err}");
+        let err = load(&write(
+            dir.path(),
+            &with("path = \"x.so\"\ncommand = \"x\""),
+        ))
+        .expect_err("process field");
+        assert_eq!(err.field, "plugins.n.command", "{err}");
     }
 }

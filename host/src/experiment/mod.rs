@@ -13,6 +13,7 @@
 
 pub mod config;
 
+use crate::plugins::native::{NativePlanner, NativeSkill};
 use crate::plugins::process::{ProcessPlanner, ProcessSkill};
 use crate::plugins::{PluginError, SkillSet, builtin_planner};
 use crate::source::SourceError;
@@ -173,9 +174,12 @@ const PLANNER_TIMEOUT: f64 = 30.0;
 /// Default per-call deadline of process skills, s.
 const SKILL_TIMEOUT: f64 = 2.0;
 
-/// The planner a configuration names: built-in, or a `[plugins.*]` entry.
+/// The planner a configuration names: built-in, or a `[plugins.*]` entry (process or native).
 pub fn load_planner(config: &Config) -> Result<Box<dyn Planner>, PluginError> {
     let name = config.file.planner.name.get_ref();
+    if let Some(native) = config.native_plugin(name) {
+        return Ok(Box::new(NativePlanner::load(&native)?));
+    }
     match config.process_plugin(name, PLANNER_TIMEOUT) {
         Some(process) => Ok(Box::new(
             ProcessPlanner::start(process).map_err(|e| PluginError::Planner(e.to_string()))?,
@@ -184,7 +188,8 @@ pub fn load_planner(config: &Config) -> Result<Box<dyn Planner>, PluginError> {
     }
 }
 
-/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
+/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries (process
+/// or native).
 pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
     let bindings = config.file.skills.bindings();
     let mut skills: Vec<Box<dyn Skill>> = Vec::new();
@@ -193,14 +198,15 @@ pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
         if names.contains_key(name) {
             continue;
         }
-        let skill: Box<dyn Skill> = match config.process_plugin(name, SKILL_TIMEOUT) {
-            Some(process) => Box::new(
-                ProcessSkill::start(process).map_err(|e| PluginError::Skill(e.to_string()))?,
-            ),
-            None => homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
+        let skill: Box<dyn Skill> = if let Some(native) = config.native_plugin(name) {
+            Box::new(NativeSkill::load(&native)?)
+        } else if let Some(process) = config.process_plugin(name, SKILL_TIMEOUT) {
+            Box::new(ProcessSkill::start(process).map_err(|e| PluginError::Skill(e.to_string()))?)
+        } else {
+            homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
                 name: name.clone(),
                 known: homie_skills::SKILL_NAMES.join(", "),
-            })?,
+            })?
         };
         let info_name =
             crate::plugins::guarded(|| skill.info().name).map_err(PluginError::Skill)?;

@@ -1,7 +1,9 @@
 //! Plugins the host drives: skills bound to actions and the planner. This module holds the
 //! built-in transport (trait objects from a compile-time registry) and the guard that contains a
-//! plugin's panics.
+//! plugin's panics; [`process`] (child processes) and [`native`] (dynamic libraries loaded
+//! in-process) are the transports for plugins from outside.
 
+pub mod native;
 pub mod process;
 
 use homie_plugin_api::{API_VERSION, Action, ModelInfo, Planner, Skill, SkillInfo};
@@ -38,6 +40,16 @@ pub enum PluginError {
         found: String,
         /// The host's version.
         expected: String,
+    },
+    /// A native plugin library could not be loaded or used.
+    #[error("native plugin `{name}` ({}): {message}", path.display())]
+    Native {
+        /// The plugin (its configuration entry).
+        name: String,
+        /// The library file.
+        path: std::path::PathBuf,
+        /// What went wrong.
+        message: String,
     },
     /// A planner could not be built.
     #[error("planner: {0}")]
