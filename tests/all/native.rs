@@ -6,7 +6,7 @@ use homie::experiment::{Experiment, ExperimentError, RunSummary};
 use homie::plugins::native::{describe, file_sha256};
 use homie_metrics::TrialScore;
 use homie_plugin_api::Action;
-use homie_tests::root;
+use homie_tests::{experiment_config, run_experiment};
 use std::path::Path;
 
 const PICK: &str = env!("HOMIE_NATIVE_PICK");
@@ -14,23 +14,13 @@ const KEYPATH: &str = env!("HOMIE_NATIVE_KEYPATH");
 const PANIC: &str = env!("HOMIE_NATIVE_PANIC");
 const WRONG_API: &str = env!("HOMIE_NATIVE_WRONG_API");
 
-/// Writes a configuration running `only` (task ids) of the bundled suite with the given planner
-/// and extra TOML, and loads it.
 fn experiment(
     dir: &Path,
     planner: &str,
     only: &[&str],
     extra: &str,
 ) -> Result<Experiment, ExperimentError> {
-    let only: Vec<String> = only.iter().map(|t| format!("\"{t}\"")).collect();
-    let text = format!(
-        "[experiment]\nname = \"n\"\ntasks = [\"{tasks}\"]\ntrials = 1\nonly = [{only}]\n\n[planner]\nname = \"{planner}\"\n\n{extra}\n",
-        tasks = root().join("scenes/tasks").display(),
-        only = only.join(", "),
-    );
-    let path = dir.join("config.toml");
-    std::fs::write(&path, text).expect("write config");
-    Experiment::load(&path)
+    experiment_config(dir, planner, only, 1, extra)
 }
 
 /// A `[plugins.NAME]` entry for a native library.
@@ -39,9 +29,7 @@ fn plugin(name: &str, path: &str, options: &str) -> String {
 }
 
 fn run(experiment: &Experiment, dir: &Path) -> RunSummary {
-    experiment
-        .run(&dir.join("run"), false, |_, _| {})
-        .expect("run completes")
+    run_experiment(experiment, dir)
 }
 
 /// The error of a run that must be refused at load.

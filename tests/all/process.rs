@@ -3,11 +3,9 @@
 
 use homie::experiment::{Experiment, ExperimentError, RunSummary};
 use homie_metrics::TrialScore;
-use homie_tests::root;
+use homie_tests::{experiment_config, root, run_experiment};
 use std::path::Path;
 
-/// Writes a configuration running `tasks` (ids) of the bundled suite with the given planner and
-/// extra TOML, and loads it.
 fn experiment(
     dir: &Path,
     planner: &str,
@@ -15,15 +13,7 @@ fn experiment(
     trials: u32,
     extra: &str,
 ) -> Result<Experiment, ExperimentError> {
-    let only: Vec<String> = only.iter().map(|t| format!("\"{t}\"")).collect();
-    let text = format!(
-        "[experiment]\nname = \"p\"\ntasks = [\"{tasks}\"]\ntrials = {trials}\nonly = [{only}]\n\n[planner]\nname = \"{planner}\"\n\n{extra}\n",
-        tasks = root().join("scenes/tasks").display(),
-        only = only.join(", "),
-    );
-    let path = dir.join("config.toml");
-    std::fs::write(&path, text).expect("write config");
-    Experiment::load(&path)
+    experiment_config(dir, planner, only, trials, extra)
 }
 
 fn plugin(name: &str, script: &Path, options: &str) -> String {
@@ -38,9 +28,7 @@ fn fixture(name: &str) -> std::path::PathBuf {
 }
 
 fn run(experiment: &Experiment, dir: &Path) -> RunSummary {
-    experiment
-        .run(&dir.join("run"), false, |_, _| {})
-        .expect("run completes")
+    run_experiment(experiment, dir)
 }
 
 #[test]

@@ -165,3 +165,33 @@ pub fn execute_direct(
         5,
     )
 }
+
+/// Writes `config.toml` in `dir` running the bundled tasks `only` (ids), `trials` each, with the
+/// given planner and extra TOML (plugin tables, skill bindings), and loads it.
+pub fn experiment_config(
+    dir: &Path,
+    planner: &str,
+    only: &[&str],
+    trials: u32,
+    extra: &str,
+) -> Result<homie::experiment::Experiment, homie::experiment::ExperimentError> {
+    let only: Vec<String> = only.iter().map(|t| format!("\"{t}\"")).collect();
+    let text = format!(
+        "[experiment]\nname = \"e\"\ntasks = [\"{tasks}\"]\ntrials = {trials}\nonly = [{only}]\n\n[planner]\nname = \"{planner}\"\n\n{extra}\n",
+        tasks = root().join("scenes/tasks").display(),
+        only = only.join(", "),
+    );
+    let path = dir.join("config.toml");
+    std::fs::write(&path, text).expect("write config");
+    homie::experiment::Experiment::load(&path)
+}
+
+/// Runs an experiment into `dir/run`.
+pub fn run_experiment(
+    experiment: &homie::experiment::Experiment,
+    dir: &Path,
+) -> homie::experiment::RunSummary {
+    experiment
+        .run(&dir.join("run"), false, |_, _| {})
+        .expect("run completes")
+}

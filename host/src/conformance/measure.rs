@@ -5,7 +5,7 @@ use homie_plugin_api::{
 };
 use std::time::{Duration, Instant};
 
-use super::Latency;
+use super::{Budgets, Check, Latency};
 
 /// Wraps a skill, recording every command it returns and how long each `step` took.
 pub(super) struct Recording<'a> {
@@ -62,6 +62,56 @@ pub(super) fn latency(durations: &[Duration]) -> Option<Latency> {
         p50_us: at(0.5),
         p99_us: at(0.99),
     })
+}
+
+/// Runs `episode` for a warm-up tenth of `budgets.episodes`, then `budgets.episodes` times,
+/// timing each measured one. Returns the episodes check, the memory growth and the durations.
+/// `episode` reports whether it ran without a fault.
+pub(super) fn episodes(
+    budgets: &Budgets,
+    mut episode: impl FnMut() -> bool,
+) -> (Check, Option<i64>, Vec<Duration>) {
+    let mut faults = 0;
+    for _ in 0..(budgets.episodes / 10).max(1) {
+        faults += usize::from(!episode());
+    }
+    let before = resident_kib();
+    let mut durations = Vec::new();
+    for _ in 0..budgets.episodes {
+        let started = Instant::now();
+        faults += usize::from(!episode());
+        durations.push(started.elapsed());
+    }
+    let memory = before.zip(resident_kib()).map(|(b, a)| a - b);
+    let check = Check::new(
+        format!("{} episodes", budgets.episodes),
+        faults == 0 && memory.is_none_or(|m| m <= budgets.memory_growth_kib as i64),
+        format!(
+            "{faults} faults, memory growth {}",
+            memory.map_or("unknown".to_string(), |m| format!(
+                "{m} KiB (budget {} KiB)",
+                budgets.memory_growth_kib
+            ))
+        ),
+    );
+    (check, memory, durations)
+}
+
+/// The latency figures of `durations` and the check of their 99th percentile against the budget.
+pub(super) fn latency_check(
+    name: &str,
+    durations: &[Duration],
+    budgets: &Budgets,
+) -> (Option<Latency>, Option<Check>) {
+    let figures = latency(durations);
+    let check = figures.map(|l| {
+        Check::new(
+            name,
+            l.p99_us <= budgets.p99_ms * 1000.0,
+            format!("p99 {:.1} µs (budget {:.1} ms)", l.p99_us, budgets.p99_ms),
+        )
+    });
+    (figures, check)
 }
 
 /// Resident memory of this process, KiB (Linux; None elsewhere).

@@ -1,6 +1,6 @@
 //! The planner battery.
 
-use super::measure::{latency, resident_kib};
+use super::measure::{episodes, latency_check};
 use super::{Budgets, Check, Report, micro_scene};
 use crate::observe::observe;
 use crate::plugins::guarded;
@@ -196,37 +196,10 @@ pub fn check_planner(planner: &mut dyn Planner, budgets: &Budgets) -> Report {
         },
     ));
 
-    let mut durations = Vec::new();
-    let mut faults = 0;
-    let warmup = (budgets.episodes / 10).max(1);
-    for _ in 0..warmup {
-        faults += usize::from(!matches!(ask(planner, &canonical), Ok(Ok(_))));
-    }
-    let before = resident_kib();
-    for _ in 0..budgets.episodes {
-        let started = Instant::now();
-        faults += usize::from(!matches!(ask(planner, &canonical), Ok(Ok(_))));
-        durations.push(started.elapsed());
-    }
-    let memory = before.zip(resident_kib()).map(|(b, a)| a - b);
-    checks.push(Check::new(
-        format!("{} episodes", budgets.episodes),
-        faults == 0 && memory.is_none_or(|m| m <= budgets.memory_growth_kib as i64),
-        format!(
-            "{faults} faults, memory growth {}",
-            memory.map_or("unknown".to_string(), |m| format!(
-                "{m} KiB (budget {} KiB)",
-                budgets.memory_growth_kib
-            ))
-        ),
-    ));
-    let latency = latency(&durations);
-    if let Some(l) = latency {
-        checks.push(Check::new(
-            "plan latency",
-            l.p99_us <= budgets.p99_ms * 1000.0,
-            format!("p99 {:.1} µs (budget {:.1} ms)", l.p99_us, budgets.p99_ms),
-        ));
-    }
+    let (episodes, memory, durations) =
+        episodes(budgets, || matches!(ask(planner, &canonical), Ok(Ok(_))));
+    checks.push(episodes);
+    let (latency, check) = latency_check("plan latency", &durations, budgets);
+    checks.extend(check);
     Report::new(info.name, "planner", checks, latency, memory)
 }

@@ -1,6 +1,6 @@
 //! The skill battery.
 
-use super::measure::{Recording, latency, resident_kib};
+use super::measure::{Recording, episodes, latency_check};
 use super::{Budgets, Check, Report, micro_scene};
 use crate::ground::resolve;
 use crate::pipeline::checks::Grounded;
@@ -375,35 +375,11 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
                 skill.end();
             })
         };
-        let warmup = (budgets.episodes / 10).max(1);
-        let mut faults = 0;
-        for _ in 0..warmup {
-            faults += usize::from(run_episode(skill).is_err());
-        }
-        let before = resident_kib();
-        for _ in 0..budgets.episodes {
-            faults += usize::from(run_episode(skill).is_err());
-        }
-        memory = before.zip(resident_kib()).map(|(b, a)| a - b);
-        checks.push(Check::new(
-            format!("{} episodes", budgets.episodes),
-            faults == 0 && memory.is_none_or(|m| m <= budgets.memory_growth_kib as i64),
-            format!(
-                "{faults} faults, memory growth {}",
-                memory.map_or("unknown".to_string(), |m| format!(
-                    "{m} KiB (budget {} KiB)",
-                    budgets.memory_growth_kib
-                ))
-            ),
-        ));
+        let (check, growth, _) = episodes(budgets, || run_episode(skill).is_ok());
+        memory = growth;
+        checks.push(check);
     }
-    let latency = latency(&durations);
-    if let Some(l) = latency {
-        checks.push(Check::new(
-            "step latency",
-            l.p99_us <= budgets.p99_ms * 1000.0,
-            format!("p99 {:.1} µs (budget {:.1} ms)", l.p99_us, budgets.p99_ms),
-        ));
-    }
+    let (latency, check) = latency_check("step latency", &durations, budgets);
+    checks.extend(check);
     Report::new(info.name, "skill", checks, latency, memory)
 }
