@@ -1,13 +1,13 @@
 //! The plugin side of the process protocol (`docs/plugins.md`) for Rust plugins: any [`Planner`]
 //! or [`Skill`] becomes a program with one call.
 //!
-//! ```no_run
-//! # use homie_plugin_api::serve::serve_skill;
-//! # fn pick() -> Box<dyn homie_plugin_api::Skill> { unimplemented!() }
+//! ```text
 //! fn main() -> std::io::Result<()> {
-//!     serve_skill(pick())
+//!     homie_plugin_api::serve::serve_skill(homie_skills::Pick::new())
 //! }
 //! ```
+//!
+//! is the whole of the `homie-process-pick` example (`skills/process-pick`).
 
 use crate::{Planner, Skill};
 use serde::Serialize;

@@ -36,6 +36,22 @@ pub(crate) fn check_observation(obs: &SkillObservation) -> Result<(), String> {
     }
 }
 
+/// Checks that a request asks for `action` (the skill is called `name` in the message) and is
+/// usable.
+pub(crate) fn accept(
+    request: &SkillRequest,
+    action: Action,
+    name: &str,
+) -> Result<(), PluginError> {
+    if request.action != action {
+        return Err(PluginError::InvalidRequest(format!(
+            "{name} cannot {}",
+            request.action.lower()
+        )));
+    }
+    check_request(request).map_err(PluginError::InvalidRequest)
+}
+
 /// Why a target description cannot be used, if it cannot.
 pub(crate) fn check_target(t: &TargetInfo) -> Result<(), String> {
     let mut values = vec![t.yaw];

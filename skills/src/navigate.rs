@@ -10,7 +10,7 @@
 
 use crate::approach::{BAND, footprint_distance, inside_rect, standing_goals};
 use crate::astar;
-use crate::common::{Attempt, check_request, info, step_attempt, turn_rate};
+use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
 use crate::follow::{FollowParams, PurePursuit, lidar_points};
 use crate::geom::{bearing, dist2, wrap_angle, xy};
 use crate::grid::InflatedGrid;
@@ -70,13 +70,7 @@ impl Skill for Navigate {
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        if request.action != Action::GoTo {
-            return Err(PluginError::InvalidRequest(format!(
-                "navigate cannot {}",
-                request.action.lower()
-            )));
-        }
-        check_request(request).map_err(PluginError::InvalidRequest)?;
+        accept(request, Action::GoTo, "navigate")?;
         let radius = request.robot.base_radius + INFLATION_MARGIN;
         let grid = InflatedGrid::new(&request.map, radius)
             .map_err(|e| PluginError::InvalidRequest(e.0))?;

@@ -13,7 +13,7 @@
 //! back. A lost handle is re-grasped once; no progress for 3 s fails.
 
 use crate::approach::{front_normal, swing_radius};
-use crate::common::{Attempt, check_request, info, step_attempt, turn_rate};
+use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
 use crate::follow::min_range_in_sector;
 use crate::geom::{self, bearing, dist2, dist3, integrate_unicycle, normalize3, rotate_about, xy};
 use crate::grid::InflatedGrid;
@@ -121,14 +121,7 @@ impl Skill for OpenClose {
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        if request.action != self.action {
-            return Err(PluginError::InvalidRequest(format!(
-                "{} cannot {}",
-                self.action.lower(),
-                request.action.lower()
-            )));
-        }
-        check_request(request).map_err(PluginError::InvalidRequest)?;
+        accept(request, self.action, self.action.lower())?;
         let joint = request.target.joint.clone().ok_or_else(|| {
             PluginError::InvalidRequest(format!("{} has no door or drawer", request.target.name))
         })?;

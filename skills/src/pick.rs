@@ -15,7 +15,7 @@
 //! object is lifted 0.15 m — from inside a container first a little up, then back out
 //! horizontally, then up.
 
-use crate::common::{Attempt, check_request, info, step_attempt};
+use crate::common::{Attempt, accept, info, step_attempt};
 use crate::geom::{box_support, dist2, normalize2, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
@@ -250,13 +250,7 @@ impl Skill for Pick {
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        if request.action != Action::Pick {
-            return Err(PluginError::InvalidRequest(format!(
-                "pick cannot {}",
-                request.action.lower()
-            )));
-        }
-        check_request(request).map_err(PluginError::InvalidRequest)?;
+        accept(request, Action::Pick, "pick")?;
         self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             target: request.target.clone(),

@@ -18,7 +18,7 @@
 //! 0.02 m above the surface (or it touches), released, the hand retracts, and the skill waits
 //! for the object to come to rest.
 
-use crate::common::{Attempt, check_request, info, step_attempt};
+use crate::common::{Attempt, accept, info, step_attempt};
 use crate::geom::{dist2, dist3, from_box_frame, normalize2, to_box_frame, wrap_angle, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
@@ -454,13 +454,7 @@ impl Skill for Put {
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        if request.action != Action::Put {
-            return Err(PluginError::InvalidRequest(format!(
-                "put cannot {}",
-                request.action.lower()
-            )));
-        }
-        check_request(request).map_err(PluginError::InvalidRequest)?;
+        accept(request, Action::Put, "put")?;
         let place = request
             .place
             .clone()
