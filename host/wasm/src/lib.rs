@@ -342,6 +342,35 @@ pub(crate) fn arm(store: &mut Store<StoreState>, limits: &WasmLimits) -> wasmtim
 }
 
 /// A readable reason for a failed call: the trap, with the limit that caused it.
+/// A live guest instance: its store and whatever the call needs besides.
+pub(crate) trait Instance {
+    /// The instance's store.
+    fn store(&mut self) -> &mut Store<StoreState>;
+}
+
+/// Runs `f` on the live instance under fresh fuel and deadline. A trap fails the call with its
+/// reason and discards the instance, so the next call starts a fresh one.
+pub(crate) fn run_guarded<L: Instance, R>(
+    live: &mut Option<L>,
+    limits: &WasmLimits,
+    plugin: &str,
+    f: impl FnOnce(&mut L) -> wasmtime::Result<R>,
+) -> Result<R, String> {
+    let Some(instance) = live.as_mut() else {
+        return Err("no instance".into());
+    };
+    let result = arm(instance.store(), limits).and_then(|()| f(instance));
+    match result {
+        Ok(value) => Ok(value),
+        Err(e) => {
+            let reason = trap_reason(&e, instance.store(), limits);
+            tracing::warn!(plugin = %plugin, "wasm call failed, re-creating the instance: {reason}");
+            *live = None;
+            Err(format!("{reason}; the instance was discarded"))
+        }
+    }
+}
+
 pub(crate) fn trap_reason(
     error: &wasmtime::Error,
     store: &Store<StoreState>,

@@ -1,8 +1,8 @@
 //! Skills in components of the `skill-plugin` world.
 
 use crate::{
-    Loaded, StoreState, WasmConfig, WasmError, WasmLimits, arm, check_api, guest_error, linker,
-    load_component, new_store, parse_skill_info, trap_reason,
+    Instance, Loaded, StoreState, WasmConfig, WasmError, WasmLimits, arm, check_api, guest_error,
+    linker, load_component, new_store, parse_skill_info, run_guarded, trap_reason,
 };
 use homie_plugin_api::{
     PluginError, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
@@ -24,6 +24,12 @@ struct Live {
     store: Store<StoreState>,
     plugin: SkillPlugin,
     instance: ResourceAny,
+}
+
+impl Instance for Live {
+    fn store(&mut self) -> &mut Store<StoreState> {
+        &mut self.store
+    }
 }
 
 /// Instantiates the component on demand and runs calls under the limits.
@@ -140,20 +146,9 @@ impl SkillRuntime {
         if self.live.is_none() {
             self.live = Some(self.instantiate()?);
         }
-        let Some(live) = self.live.as_mut() else {
-            return Err("no instance".into());
-        };
-        let result = arm(&mut live.store, &self.limits)
-            .and_then(|()| f(&live.plugin, &mut live.store, live.instance));
-        match result {
-            Ok(value) => Ok(value),
-            Err(e) => {
-                let reason = trap_reason(&e, &live.store, &self.limits);
-                tracing::warn!(plugin = %self.name, "wasm call failed, re-creating the instance: {reason}");
-                self.live = None;
-                Err(format!("{reason}; the instance was discarded"))
-            }
-        }
+        run_guarded(&mut self.live, &self.limits, &self.name, |live| {
+            f(&live.plugin, &mut live.store, live.instance)
+        })
     }
 
     fn internal(&self, method: &str, reason: String) -> PluginError {
