@@ -1,6 +1,7 @@
-//! Builds the native plugin examples and fixtures the end-to-end tests load, and tells the tests
-//! where they are (`HOMIE_NATIVE_PICK`, `HOMIE_NATIVE_KEYPATH`, `HOMIE_NATIVE_PANIC`,
-//! `HOMIE_NATIVE_WRONG_API`: paths to the dynamic libraries).
+//! Builds the native plugin examples and fixtures the end-to-end tests load, and the process
+//! pick example the transport bench drives, and tells the tests where they are
+//! (`HOMIE_NATIVE_PICK`, `HOMIE_NATIVE_KEYPATH`, `HOMIE_NATIVE_PANIC`, `HOMIE_NATIVE_WRONG_API`:
+//! paths to the dynamic libraries; `HOMIE_PROCESS_PICK`: the executable).
 //!
 //! A nested `cargo build` runs on a target directory of its own (under `OUT_DIR`), so it never
 //! waits on the outer build's lock; it shares the outer build's jobserver and compiler. The crates
@@ -18,13 +19,17 @@ const PLUGINS: [(&str, &str); 4] = [
     ("homie-native-wrong-api", "HOMIE_NATIVE_WRONG_API"),
 ];
 
+/// The process plugin executable built alongside: package (= binary) name → variable.
+const PROCESS_PICK: (&str, &str) = ("homie-process-pick", "HOMIE_PROCESS_PICK");
+
 /// What the plugins are built from (a change rebuilds them).
-const SOURCES: [&str; 9] = [
+const SOURCES: [&str; 10] = [
     "Cargo.lock",
     "plugin-api/src",
     "skills/src",
     "planners/src",
     "skills/native-pick",
+    "skills/process-pick/src",
     "planners/native-keypath",
     "tests/fixtures/native-panic",
     "tests/fixtures/native-wrong-api",
@@ -55,6 +60,7 @@ fn main() {
     for (package, _) in PLUGINS {
         command.args(["-p", package]);
     }
+    command.args(["-p", PROCESS_PICK.0]);
     if release {
         command.arg("--release");
     }
@@ -86,4 +92,15 @@ fn main() {
             profile.join(file).display()
         );
     }
+    println!(
+        "cargo:rustc-env={}={}",
+        PROCESS_PICK.1,
+        profile
+            .join(format!(
+                "{}{}",
+                PROCESS_PICK.0,
+                std::env::consts::EXE_SUFFIX
+            ))
+            .display()
+    );
 }

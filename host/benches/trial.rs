@@ -1,4 +1,4 @@
-//! One bundled task trial (t03: fridge, milk, kitchen table) with the oracle planner and the
+//! One bundled task trial (t003: fridge, milk, kitchen table) with the oracle planner and the
 //! built-in skills. Also prints the share of the trial spent inside physics stepping.
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -17,8 +17,8 @@ fn spec() -> TrialSpec {
     let tasks = task::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let task = tasks
         .into_iter()
-        .find(|t| t.id == "t03")
-        .unwrap_or_else(|| panic!("task t03 is bundled"));
+        .find(|t| t.id == "t003")
+        .unwrap_or_else(|| panic!("task t003 is bundled"));
     TrialSpec {
         task: Arc::new(task),
         trial: 0,
@@ -47,7 +47,7 @@ fn bench_trial(c: &mut Criterion) {
     let total = started.elapsed().as_secs_f64();
     let physics = output.physics_nanos as f64 * 1e-9;
     eprintln!(
-        "t03 trial: {:.3} s, {} physics steps, physics share {:.1} %",
+        "t003 trial: {:.3} s, {} physics steps, physics share {:.1} %",
         total,
         output.physics_steps,
         100.0 * physics / total

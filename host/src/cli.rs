@@ -29,10 +29,10 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Run the conformance battery on a plugin: a built-in one, or a `[plugins.*]` entry of
-    /// `--config`. Exits with status 1 when a check fails.
+    /// Run the conformance battery on a plugin: a built-in one, a `[plugins.*]` entry of
+    /// `--config`, or a plugin's own `plugin.toml`. Exits with status 1 when a check fails.
     Conformance {
-        /// The plugin's name.
+        /// The plugin's name, or the path of its `plugin.toml`.
         plugin: String,
         /// A configuration declaring the plugin.
         #[arg(long)]
@@ -47,12 +47,89 @@ pub enum Command {
         #[arg(long, default_value_t = 20.0)]
         p99_ms: f64,
     },
+    /// Work with the original EMMOE-100 benchmark's files.
+    Emmoe {
+        /// What to do.
+        #[command(subcommand)]
+        command: EmmoeCommand,
+    },
     /// Inspect plugins.
     Plugins {
         /// What to do with them.
         #[command(subcommand)]
         command: PluginsCommand,
     },
+}
+
+/// `homie emmoe …`.
+#[derive(Debug, Subcommand)]
+pub enum EmmoeCommand {
+    /// Turn EMMOE-100's `info.txt` + `keypath.json` files into homie task files, and its alias
+    /// file into an alias table. Problems are listed with file and line; none is dropped silently.
+    Import {
+        /// The `EMMOE-100/data` folder (holding `train/` and `test/`).
+        #[arg(long)]
+        data: PathBuf,
+        /// The original alias file (`name_dict.txt`).
+        #[arg(long)]
+        names: PathBuf,
+        /// Where to write `tasks/train.toml`, `tasks/test.toml` and `aliases.toml`.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Score the original system's runs (`exp/<MODEL>/<task>/<trial>/conversation.json`).
+    Score {
+        /// One model's run folder, `exp/<MODEL>`.
+        #[arg(long)]
+        exp: PathBuf,
+        /// The `EMMOE-100/data` folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// The original alias file (`name_dict.txt`).
+        #[arg(long)]
+        names: PathBuf,
+        /// Reproduce the authors' published notebooks exactly, quirks included (default: the
+        /// corrected definitions).
+        #[arg(long)]
+        reference_compatible: bool,
+        /// Print the report as one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn emmoe(command: EmmoeCommand) -> Result<String, CliError> {
+    use crate::emmoe::{EmmoeError, ScoreMode};
+    let failure = |error: EmmoeError| match error {
+        EmmoeError::Write { .. } => CliError::Run(error.to_string()),
+        _ => CliError::Input(error.to_string()),
+    };
+    match command {
+        EmmoeCommand::Import { data, names, out } => crate::emmoe::import(&data, &names, &out)
+            .map(|report| crate::emmoe::render_import(&report))
+            .map_err(failure),
+        EmmoeCommand::Score {
+            exp,
+            data,
+            names,
+            reference_compatible,
+            json,
+        } => {
+            let mode = if reference_compatible {
+                ScoreMode::ReferenceCompatible
+            } else {
+                ScoreMode::Corrected
+            };
+            let report = crate::emmoe::score(&exp, &data, &names, mode).map_err(failure)?;
+            if json {
+                serde_json::to_string_pretty(&report)
+                    .map(|text| text + "\n")
+                    .map_err(|e| CliError::Run(format!("cannot encode the report: {e}")))
+            } else {
+                Ok(crate::emmoe::render_table(&report))
+            }
+        }
+    }
 }
 
 /// `homie plugins …`.
@@ -64,6 +141,60 @@ pub enum PluginsCommand {
         /// A configuration whose `[plugins.*]` entries to list as well.
         config: Option<PathBuf>,
     },
+    /// Build a WebAssembly guest crate (`cargo build --release --target
+    /// wasm32-unknown-unknown`) and turn it into a component ready for `kind = "wasm"`.
+    BuildWasm {
+        /// The guest crate's directory (holding its Cargo.toml).
+        crate_dir: PathBuf,
+        /// Where to write the component (default: `<crate name>.wasm` in the current directory).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Cargo target directory for the guest build (default: the guest crate's own).
+        #[arg(long)]
+        target_dir: Option<PathBuf>,
+    },
+}
+
+/// `homie plugins build-wasm`.
+#[cfg(feature = "wasm")]
+fn build_wasm(
+    crate_dir: &std::path::Path,
+    out: Option<PathBuf>,
+    target_dir: Option<PathBuf>,
+) -> Result<String, CliError> {
+    let module = homie_wasm::guest::build(crate_dir, &[], target_dir.as_deref())
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    let out = out.unwrap_or_else(|| {
+        let stem = module
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "plugin".to_string());
+        PathBuf::from(format!("{stem}.wasm"))
+    });
+    let bytes = std::fs::read(&module)
+        .map_err(|e| CliError::Run(format!("cannot read {}: {e}", module.display())))?;
+    let component = homie_wasm::guest::componentize(&bytes, &module)
+        .map_err(|e| CliError::Run(e.to_string()))?;
+    std::fs::write(&out, &component)
+        .map_err(|e| CliError::Run(format!("cannot write {}: {e}", out.display())))?;
+    Ok(format!(
+        "component {} ({} bytes, sha256 {})\n",
+        out.display(),
+        component.len(),
+        crate::plugins::file_sha256(&out).unwrap_or_default()
+    ))
+}
+
+/// `homie plugins build-wasm` without WebAssembly support.
+#[cfg(not(feature = "wasm"))]
+fn build_wasm(
+    _crate_dir: &std::path::Path,
+    _out: Option<PathBuf>,
+    _target_dir: Option<PathBuf>,
+) -> Result<String, CliError> {
+    Err(CliError::Input(
+        "this homie was built without WebAssembly support (cargo feature `wasm`)".to_string(),
+    ))
 }
 
 /// One row of `homie plugins list`.
@@ -127,19 +258,21 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
     if let Some(path) = config {
         let config =
             crate::experiment::config::load(path).map_err(|e| CliError::Input(e.to_string()))?;
-        for (name, entry) in &config.file.plugins {
-            let transport = entry.kind.get_ref().as_str();
-            let described = match config.process_plugin(name, 10.0) {
-                Some(process) => crate::plugins::process::Connection::new(process)
-                    .handshake_any()
-                    .map_err(|e| e.to_string()),
-                None => crate::plugins::native::describe(name, entry, &config)
-                    .map_err(|e| e.to_string()),
-            };
+        for (name, spec) in &config.plugins {
+            let transport = spec.transport.kind();
+            let described = spec
+                .open(None)
+                .map_err(|e| e.to_string())
+                .and_then(|plugin| plugin.describe());
             rows.push(match described {
-                Ok((kind, version, api, actions)) => {
-                    plugin_row(name, transport, &kind, &version, &api, &actions)
-                }
+                Ok(found) => plugin_row(
+                    name,
+                    transport,
+                    found.role.as_str(),
+                    &found.version,
+                    &found.api_version.to_string(),
+                    &found.actions_text(),
+                ),
                 Err(error) => plugin_row(
                     name,
                     transport,
@@ -240,9 +373,18 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                 summary.seconds
             ))
         }
+        Command::Emmoe { command } => emmoe(command),
         Command::Plugins {
             command: PluginsCommand::List { config },
         } => plugins_table(config.as_deref()),
+        Command::Plugins {
+            command:
+                PluginsCommand::BuildWasm {
+                    crate_dir,
+                    out,
+                    target_dir,
+                },
+        } => build_wasm(&crate_dir, out, target_dir),
         Command::Conformance {
             plugin,
             config,

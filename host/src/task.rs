@@ -5,7 +5,7 @@
 //! scene = "../apartment.toml"          # relative to this file
 //!
 //! [[task]]
-//! id = "t01"
+//! id = "t001"
 //! instruction = "Bring the apple to the coffee table."
 //! split = "train"
 //! attributes = ["short-horizon"]
@@ -21,7 +21,7 @@ use crate::ground::Names;
 use crate::scene::{self, Scene};
 use crate::source::{Source, SourceError};
 use homie_plugin_api::{Action, Subtask};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -72,33 +72,7 @@ struct GoalEntry {
     place: Option<String>,
 }
 
-/// What a goal condition asks of the final world.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum GoalKind {
-    /// One of `objects` rests on `place`.
-    On,
-    /// One of `objects` rests inside `place`.
-    In,
-    /// One of `objects` is held.
-    Held,
-    /// Each of `objects` (openable furniture) is open.
-    Open,
-    /// Each of `objects` (openable furniture) is closed.
-    Closed,
-}
-
-/// A goal condition. All conditions of a task must hold; `objects` lists alternatives for
-/// on/in/held (open-ended tasks) and the furniture concerned for open/closed.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Goal {
-    /// The kind.
-    pub kind: GoalKind,
-    /// Scene names of the objects concerned.
-    pub objects: Vec<String>,
-    /// Scene name of the place (on/in).
-    pub place: Option<String>,
-}
+pub use homie_plugin_api::{Goal, GoalKind};
 
 /// A validated task.
 #[derive(Debug, Clone, PartialEq)]

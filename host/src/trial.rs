@@ -247,6 +247,7 @@ pub fn run_trial(
         version: String::new(),
         api_version: homie_plugin_api::API_VERSION,
         privileged: false,
+        goal_informed: false,
     });
     let mut journal = vec![JournalLine::Start {
         task: task.id.clone(),
@@ -281,6 +282,17 @@ pub fn run_trial(
         models: models.clone(),
         keypaths: if info.privileged {
             task.keypaths.clone()
+        } else {
+            Vec::new()
+        },
+        rooms: task
+            .scene
+            .rooms
+            .iter()
+            .map(|room| room.name.clone())
+            .collect(),
+        goals: if info.goal_informed {
+            task.goals.clone()
         } else {
             Vec::new()
         },

@@ -96,7 +96,7 @@ fn a_run_prints_trial_lines_and_the_metrics_table() {
         dir.path(),
         "config.toml",
         &format!(
-            "[experiment]\nname = \"small\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t02\"]\noutput = \"{}\"\n\n[planner]\nname = \"oracle\"\n",
+            "[experiment]\nname = \"small\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t002\"]\noutput = \"{}\"\n\n[planner]\nname = \"oracle\"\n",
             repo().join("scenes/tasks").display(),
             dir.path().join("runs").display()
         ),
@@ -110,14 +110,18 @@ fn a_run_prints_trial_lines_and_the_metrics_table() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("t02") && stdout.contains("trial 1"),
+        stdout.contains("t002") && stdout.contains("trial 1"),
         "{stdout}"
     );
     for column in ["SR %", "PLWSR %", "TP %", "SRR %", "SER %"] {
         assert!(stdout.contains(column), "{column} missing:\n{stdout}");
     }
     assert!(dir.path().join("runs/small/metrics.json").is_file());
-    assert!(dir.path().join("runs/small/journals/t02-1.jsonl").is_file());
+    assert!(
+        dir.path()
+            .join("runs/small/journals/t002-1.jsonl")
+            .is_file()
+    );
 }
 
 #[test]
@@ -251,4 +255,139 @@ fn conformance_of_a_builtin_skill_passes() {
         stdout.contains("go to: fails cleanly on a walled-in target"),
         "{stdout}"
     );
+}
+
+#[test]
+fn a_wasm_guest_builds_lists_and_passes_conformance_from_the_command_line() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let component = dir.path().join("pick.wasm");
+    // The same target directory as the other tests' guest builds, so nothing is compiled twice.
+    let target = Path::new(env!("CARGO_TARGET_TMPDIR")).join("homie-wasm-guests/target");
+    let out = homie(&[
+        "plugins",
+        "build-wasm",
+        &repo().join("skills/wasm-pick").display().to_string(),
+        "--out",
+        &component.display().to_string(),
+        "--target-dir",
+        &target.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("sha256"));
+
+    let manifest = write(
+        dir.path(),
+        "plugin.toml",
+        &format!(
+            "name = \"pick\"\nversion = \"0.1.0\"\napi_version = \"{}\"\nrole = \"skill\"\n\
+             actions = [\"Pick\"]\n\n[load]\nkind = \"wasm\"\npath = \"pick.wasm\"\n",
+            homie_plugin_api::API_VERSION
+        ),
+    );
+    let config = write(
+        dir.path(),
+        "config.toml",
+        "[experiment]\nname = \"x\"\ntasks = [\"t\"]\n\n[planner]\nname = \"oracle\"\n\n\
+         [plugins.wpick]\nmanifest = \"plugin.toml\"\n",
+    );
+    let out = homie(&["plugins", "list", &config]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    let row = stdout
+        .lines()
+        .find(|l| l.starts_with("wpick"))
+        .expect("the wasm entry is listed");
+    assert!(
+        row.contains("wasm") && row.contains("skill") && row.ends_with("Pick"),
+        "{row}"
+    );
+
+    let out = homie(&["conformance", &manifest, "--episodes", "3"]);
+    assert!(
+        out.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn emmoe_score_prints_the_five_numbers_as_json_and_import_writes_task_files() {
+    let fixture = repo().join("tests/fixtures/emmoe");
+    let path = |p: &str| fixture.join(p).display().to_string();
+    let out = homie(&[
+        "emmoe",
+        "score",
+        "--exp",
+        &path("exp/HomieBot"),
+        "--data",
+        &path("data"),
+        "--names",
+        &path("name_dict.txt"),
+        "--reference-compatible",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("one JSON object");
+    // The hand-worked reference-compatible figures of the fixture (host/tests/emmoe.rs).
+    let close = |value: &serde_json::Value, expected: f64| {
+        value.as_f64().is_some_and(|v| (v - expected).abs() < 1e-12)
+    };
+    assert!(close(&report["sr"], 3.0 / 10.0), "{report}");
+    assert!(close(&report["tp"], 73.0 / 150.0), "{report}");
+    assert!(close(&report["srr"], 1.0 / 3.0), "{report}");
+    assert!(close(&report["train"]["sr"], 1.0 / 4.0), "{report}");
+    assert!(close(&report["test"]["plwsr"], 5.0 / 12.0), "{report}");
+
+    let out = homie(&[
+        "emmoe",
+        "score",
+        "--exp",
+        &path("exp/HomieBot"),
+        "--data",
+        &path("data"),
+        "--names",
+        &path("name_dict.txt"),
+    ]);
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("SR"));
+
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = homie(&[
+        "emmoe",
+        "import",
+        "--data",
+        &path("data"),
+        "--names",
+        &path("name_dict.txt"),
+        "--out",
+        &dir.path().display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.path().join("tasks/train.toml").is_file());
+    assert!(dir.path().join("aliases.toml").is_file());
+
+    let out = homie(&[
+        "emmoe",
+        "score",
+        "--exp",
+        "/nonexistent/exp",
+        "--data",
+        &path("data"),
+        "--names",
+        &path("name_dict.txt"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
 }

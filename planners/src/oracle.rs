@@ -93,6 +93,7 @@ impl Planner for OraclePlanner {
             version: env!("CARGO_PKG_VERSION").to_string(),
             api_version: API_VERSION,
             privileged: true,
+            goal_informed: false,
         }
     }
 
@@ -171,6 +172,8 @@ mod tests {
             seed: 7,
             models: models(),
             keypaths,
+            rooms: Vec::new(),
+            goals: Vec::new(),
         }
     }
 

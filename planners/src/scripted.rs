@@ -124,6 +124,7 @@ impl Planner for ScriptedPlanner {
             version: env!("CARGO_PKG_VERSION").to_string(),
             api_version: API_VERSION,
             privileged: false,
+            goal_informed: false,
         }
     }
 
@@ -160,6 +161,8 @@ mod tests {
             seed: 0,
             models: vec![],
             keypaths: vec![],
+            rooms: Vec::new(),
+            goals: vec![],
         }
     }
 

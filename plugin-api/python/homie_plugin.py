@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 #: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
-API_VERSION = {"major": 0, "minor": 1}
+API_VERSION = {"major": 0, "minor": 2}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
 #: Protocol version sent in ``hello``.
@@ -247,12 +247,14 @@ def _respond(raw, kind, hello, handlers):
         return {"id": rid, "error": _describe(error)}
 
 
-def run_planner(plan, *, name, version="0.1.0", privileged=False, begin_trial=None):
+def run_planner(plan, *, name, version="0.1.0", privileged=False, goal_informed=False,
+                begin_trial=None):
     """Serves a planner until the host closes stdin.
 
     ``plan(request)`` gets a ``PlanRequest`` dict and returns the answer text (a ``str``, see
     :func:`answer`) or a ``PlanResponse`` dict ``{"text": ...}``. ``begin_trial(start)``, when
-    given, gets each trial's ``TrialStart`` dict (with ``keypaths`` only when ``privileged``).
+    given, gets each trial's ``TrialStart`` dict (with ``keypaths`` only when ``privileged`` and
+    ``goals`` only when ``goal_informed``).
     """
     def plan_handler(request):
         result = plan(request)
@@ -268,7 +270,7 @@ def run_planner(plan, *, name, version="0.1.0", privileged=False, begin_trial=No
         return None
 
     info = {"name": name, "version": version, "api_version": dict(API_VERSION),
-            "privileged": bool(privileged)}
+            "privileged": bool(privileged), "goal_informed": bool(goal_informed)}
     return _serve("planner", info, {"begin_trial": begin_handler, "plan": plan_handler})
 
 

@@ -776,6 +776,7 @@ mod tests {
                 version: "0".into(),
                 api_version: API_VERSION,
                 privileged: true,
+                goal_informed: false,
             }
         }
         fn begin_trial(&mut self, start: &TrialStart) -> Result<(), PluginError> {

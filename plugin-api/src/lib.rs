@@ -26,8 +26,8 @@ pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::PluginError;
 pub use kinematics::{ArmSpec, RobotSpec};
 pub use planner::{
-    HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse, Planner,
-    PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, View, ViewDirection,
+    Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
+    Planner, PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, View, ViewDirection,
 };
 pub use skill::{
     ArmCommand, GripperCommand, GripperState, JointInfo, JointKind, Lidar, OccupancyGrid, Skill,
@@ -60,8 +60,10 @@ impl std::fmt::Display for ApiVersion {
     }
 }
 
-/// The version of the contract defined by this crate.
-pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 1 };
+/// The version of the contract defined by this crate. 0.2 added goal-informed planners
+/// ([`PlannerInfo::goal_informed`], [`TrialStart::goals`]) and the floor plan
+/// ([`TrialStart::rooms`]).
+pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 2 };
 
 /// Rate at which skills are stepped, in Hz.
 pub const CONTROL_HZ: u32 = 30;

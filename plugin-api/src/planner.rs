@@ -20,6 +20,38 @@ pub struct PlannerInfo {
     /// A privileged planner (an oracle) receives the task's annotated keypaths in
     /// [`TrialStart::keypaths`]; others receive none.
     pub privileged: bool,
+    /// A goal-informed planner (a symbolic planner) receives the task's goal conditions in
+    /// [`TrialStart::goals`] (but no keypaths and no object locations); others receive none.
+    #[serde(default)]
+    pub goal_informed: bool,
+}
+
+/// What a goal condition asks of the final world.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GoalKind {
+    /// One of `objects` rests on `place`.
+    On,
+    /// One of `objects` rests inside `place`.
+    In,
+    /// One of `objects` is held.
+    Held,
+    /// Each of `objects` (openable furniture) is open.
+    Open,
+    /// Each of `objects` (openable furniture) is closed.
+    Closed,
+}
+
+/// A goal condition on the final world state. All conditions of a task must hold; `objects` lists alternatives for
+/// on/in/held (open-ended tasks) and the furniture concerned for open/closed.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Goal {
+    /// The kind.
+    pub kind: GoalKind,
+    /// Scene names of the objects concerned.
+    pub objects: Vec<String>,
+    /// Scene name of the place (on/in).
+    pub place: Option<String>,
 }
 
 /// Sent once at the start of every trial, before the first [`PlanRequest`].
@@ -37,6 +69,13 @@ pub struct TrialStart {
     pub models: Vec<ModelInfo>,
     /// The task's keypaths; only filled for privileged planners.
     pub keypaths: Vec<Vec<Subtask>>,
+    /// Names of the home's rooms, which any planner may name as a `Go to` target (the robot
+    /// knows the floor plan, not where things are).
+    #[serde(default)]
+    pub rooms: Vec<String>,
+    /// The task's goal conditions; only filled for goal-informed planners.
+    #[serde(default)]
+    pub goals: Vec<Goal>,
 }
 
 /// A model (skill) offered to the planner.

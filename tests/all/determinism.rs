@@ -8,7 +8,7 @@ use homie_tests::{builtin_skills, bundled_task};
 
 fn journal(seed: u64) -> Vec<u8> {
     let spec = TrialSpec {
-        task: bundled_task("t03"),
+        task: bundled_task("t003"),
         trial: 0,
         seed,
         robot: RobotSpec::default(),

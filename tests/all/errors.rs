@@ -21,7 +21,7 @@ fn run(subtasks: &[&str]) -> TrialOutput {
 
 fn run_with(subtasks: &[&str], settings: TrialSettings) -> TrialOutput {
     run_scripted(
-        &bundled_task("t01"),
+        &bundled_task("t001"),
         script(subtasks),
         &mut builtin_skills(),
         settings,
@@ -61,7 +61,7 @@ fn f1_unknown_action_and_unknown_model() {
     answers.push("Analysis: go.\nSubtask: [Go to, sofa]\nModel: teleporter".to_string());
     answers.push(answer("[End]"));
     let output = run_scripted(
-        &bundled_task("t01"),
+        &bundled_task("t001"),
         answers,
         &mut builtin_skills(),
         exact_settings(),
@@ -86,7 +86,7 @@ fn f1_unknown_action_and_unknown_model() {
 fn f1_five_unparseable_answers_force_an_end() {
     let answers = vec!["I would like to think about this first.".to_string(); 6];
     let output = run_scripted(
-        &bundled_task("t01"),
+        &bundled_task("t001"),
         answers,
         &mut builtin_skills(),
         exact_settings(),
@@ -299,7 +299,12 @@ fn e_failed_put_keeps_the_object() {
         "[Put, remote, coffee_table]",
         "[End]",
     ]);
-    let output = run_scripted(&bundled_task("t01"), answers, &mut skills, exact_settings());
+    let output = run_scripted(
+        &bundled_task("t001"),
+        answers,
+        &mut skills,
+        exact_settings(),
+    );
     assert_round_error(&output, 3, ErrorCode::E, "Unable to put, time out");
     assert_eq!(rounds(&output)[2].inventory, vec!["remote".to_string()]);
     assert_eq!(
@@ -320,7 +325,12 @@ fn e2_put_that_loses_the_object() {
         "[Put, remote, coffee_table]",
         "[End]",
     ]);
-    let output = run_scripted(&bundled_task("t01"), answers, &mut skills, exact_settings());
+    let output = run_scripted(
+        &bundled_task("t001"),
+        answers,
+        &mut skills,
+        exact_settings(),
+    );
     assert_round_error(
         &output,
         3,

@@ -46,7 +46,12 @@ fn a_panicking_skill_fails_its_subtask_and_the_trial_goes_on() {
         answer("[Pick, remote]"),
         answer("[End]"),
     ];
-    let output = run_scripted(&bundled_task("t01"), answers, &mut skills, exact_settings());
+    let output = run_scripted(
+        &bundled_task("t001"),
+        answers,
+        &mut skills,
+        exact_settings(),
+    );
     let all = rounds(&output);
     let attempts = &all[0].execution.as_ref().expect("executed").attempts;
     assert_eq!(attempts.len(), 3);
@@ -75,6 +80,7 @@ impl Planner for FaultyPlanner {
             version: "0".to_string(),
             api_version: API_VERSION,
             privileged: false,
+            goal_informed: false,
         }
     }
     fn begin_trial(&mut self, _: &TrialStart) -> Result<(), PluginError> {
@@ -99,7 +105,7 @@ fn a_faulty_planner_aborts_only_its_trial() {
     let mut records = Vec::new();
     for (trial, panic) in [(0, true), (1, false)] {
         let spec = TrialSpec {
-            task: bundled_task("t02"),
+            task: bundled_task("t002"),
             trial,
             seed: 9,
             robot: RobotSpec::default(),

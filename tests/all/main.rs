@@ -7,3 +7,8 @@ mod faults;
 mod native;
 mod process;
 mod skills;
+mod wasm;
+
+/// Builds the WebAssembly guest components (shared with homie-wasm's own tests).
+#[path = "../../host/wasm/tests/support/mod.rs"]
+mod wasm_guests;

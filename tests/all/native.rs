@@ -3,7 +3,7 @@
 //! versions, wrong kinds and sha256 mismatches are refused at load with clear errors.
 
 use homie::experiment::{Experiment, ExperimentError, RunSummary};
-use homie::plugins::native::{describe, file_sha256};
+use homie::plugins::{Role, file_sha256};
 use homie_metrics::TrialScore;
 use homie_plugin_api::Action;
 use homie_tests::{experiment_config, run_experiment};
@@ -61,7 +61,7 @@ fn the_native_pick_scores_like_the_builtin() {
         "[skills]\npick = \"npick\"\n\n{}",
         plugin("npick", PICK, &format!("sha256 = \"{hash}\""))
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01", "t03"], &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001", "t003"], &extra).expect("loads");
     let summary = run(&experiment, dir.path());
     assert_all_succeed(&summary);
     let picks = summary
@@ -79,7 +79,7 @@ fn the_native_keypath_planner_scores_like_the_oracle() {
     let experiment = experiment(
         dir.path(),
         "nkeypath",
-        &["t01", "t03"],
+        &["t001", "t003"],
         &plugin("nkeypath", KEYPATH, ""),
     )
     .expect("loads");
@@ -96,7 +96,7 @@ fn a_native_skill_that_panics_fails_its_subtask_and_the_run_goes_on() {
         "[skills]\npick = \"npanic\"\n\n{}",
         plugin("npanic", PANIC, "")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
     let summary = run(&experiment, dir.path());
     let record = &summary.trials[0].record;
     let picks: Vec<_> = record
@@ -112,7 +112,7 @@ fn a_native_skill_that_panics_fails_its_subtask_and_the_run_goes_on() {
     assert!(record.aborted.is_none(), "only the subtask failed");
     assert!(record.rounds_used >= 3, "the trial went on: {record:?}");
     let journal =
-        std::fs::read_to_string(dir.path().join("run/journals/t01-1.jsonl")).expect("journal");
+        std::fs::read_to_string(dir.path().join("run/journals/t001-1.jsonl")).expect("journal");
     assert!(
         journal.contains("plugin `npanic` panicked in step: native pick exploded at tick 2"),
         "the panic message is recorded"
@@ -127,7 +127,7 @@ fn a_wrong_api_version_is_refused_at_load_naming_the_library_and_both_versions()
         "[skills]\npick = \"future\"\n\n{}",
         plugin("future", WRONG_API, "")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
     let error = load_error(&experiment, dir.path());
     let host = homie_plugin_api::API_VERSION.to_string();
     assert!(
@@ -147,7 +147,7 @@ fn a_sha256_mismatch_is_refused_naming_the_file() {
         "[skills]\npick = \"npick\"\n\n{}",
         plugin("npick", PICK, &format!("sha256 = \"{wrong}\""))
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
     let error = load_error(&experiment, dir.path());
     assert!(
         error.contains("sha256 mismatch") && error.contains(PICK) && error.contains(&wrong),
@@ -159,7 +159,7 @@ fn a_sha256_mismatch_is_refused_naming_the_file() {
 fn a_library_of_the_wrong_kind_is_refused() {
     let dir = tempfile::tempdir().expect("tempdir");
     let experiment =
-        experiment(dir.path(), "npick", &["t01"], &plugin("npick", PICK, "")).expect("loads");
+        experiment(dir.path(), "npick", &["t001"], &plugin("npick", PICK, "")).expect("loads");
     let error = load_error(&experiment, dir.path());
     assert!(error.contains("is a skill, expected a planner"), "{error}");
 }
@@ -173,29 +173,32 @@ fn relative_paths_are_resolved_against_the_config_file() {
         "[skills]\npick = \"npick\"\n\n{}",
         plugin("npick", &file.to_string_lossy(), "")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
     let skills = homie::experiment::load_skills(&experiment.config).expect("the copy loads");
     assert!(skills.has(Action::Pick));
 }
 
 #[test]
-fn describe_reports_kind_version_api_and_actions() {
+fn native_plugins_describe_their_role_version_api_and_actions() {
     let dir = tempfile::tempdir().expect("tempdir");
     let extra = format!(
         "{}\n{}",
         plugin("npick", PICK, ""),
         plugin("nkeypath", KEYPATH, "")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], &extra).expect("loads");
-    let config = &experiment.config;
-    let api = homie_plugin_api::API_VERSION.to_string();
-    let pick = describe("npick", &config.file.plugins["npick"], config).expect("describes");
-    assert_eq!(pick.0, "skill");
-    assert_eq!((pick.2.as_str(), pick.3.as_str()), (api.as_str(), "Pick"));
-    let planner =
-        describe("nkeypath", &config.file.plugins["nkeypath"], config).expect("describes");
-    assert_eq!(
-        (planner.0.as_str(), planner.2.as_str(), planner.3.as_str()),
-        ("planner", api.as_str(), "plans")
-    );
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
+    let describe = |name: &str| {
+        experiment.config.plugins[name]
+            .open(None)
+            .expect("opens")
+            .describe()
+            .expect("describes")
+    };
+    let pick = describe("npick");
+    assert_eq!(pick.role, Role::Skill);
+    assert_eq!(pick.api_version, homie_plugin_api::API_VERSION);
+    assert_eq!(pick.actions_text(), "Pick");
+    let planner = describe("nkeypath");
+    assert_eq!(planner.role, Role::Planner);
+    assert_eq!(planner.actions_text(), "plans");
 }

@@ -38,7 +38,7 @@ fn a_python_keypath_planner_scores_like_the_oracle() {
     let experiment = experiment(
         dir.path(),
         "py",
-        &["t01", "t03"],
+        &["t001", "t003"],
         1,
         &plugin("py", &script, ""),
     )
@@ -61,7 +61,7 @@ fn length_framing_works_too() {
     let experiment = experiment(
         dir.path(),
         "ender",
-        &["t01"],
+        &["t001"],
         1,
         &plugin("ender", &fixture("end_planner.py"), "framing = \"length\""),
     )
@@ -81,7 +81,7 @@ fn stderr_output_does_not_disturb_the_protocol() {
     let experiment = experiment(
         dir.path(),
         "noisy",
-        &["t01"],
+        &["t001"],
         1,
         &plugin("noisy", &fixture("stderr_planner.py"), ""),
     )
@@ -97,7 +97,7 @@ fn assert_contained(fixture_name: &str, options: &str, reason: &str) {
     let experiment = experiment(
         dir.path(),
         "bad",
-        &["t01"],
+        &["t001"],
         2,
         &plugin("bad", &fixture(fixture_name), options),
     )
@@ -144,7 +144,7 @@ fn incompatible_plugins_are_refused_at_load_with_a_clear_error() {
         let experiment = experiment(
             dir.path(),
             "bad",
-            &["t01"],
+            &["t001"],
             1,
             &plugin("bad", &fixture(name), ""),
         )
@@ -164,7 +164,7 @@ fn a_skill_that_crashes_fails_its_subtask_and_is_restarted_per_attempt() {
         "[skills]\ngo_to = \"crashy\"\n\n{}",
         plugin("crashy", &fixture("crash_skill.py"), "")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01"], 1, &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], 1, &extra).expect("loads");
     let summary = run(&experiment, dir.path());
     let record = &summary.trials[0].record;
     let go_to: Vec<_> = record
@@ -178,7 +178,7 @@ fn a_skill_that_crashes_fails_its_subtask_and_is_restarted_per_attempt() {
         record.attempts
     );
     let journal =
-        std::fs::read_to_string(dir.path().join("run/journals/t01-1.jsonl")).expect("journal");
+        std::fs::read_to_string(dir.path().join("run/journals/t001-1.jsonl")).expect("journal");
     assert!(journal.contains("exited"), "the crash reason is recorded");
     assert!(journal.contains("Unable to go to, the subtask is too difficult to perform"));
 }
@@ -191,7 +191,7 @@ fn a_python_pick_skill_scores_like_the_builtin() {
         "[skills]\npick = \"py-pick\"\n\n{}",
         plugin("py-pick", &script, "timeout_seconds = 5")
     );
-    let experiment = experiment(dir.path(), "oracle", &["t01", "t03"], 1, &extra).expect("loads");
+    let experiment = experiment(dir.path(), "oracle", &["t001", "t003"], 1, &extra).expect("loads");
     let summary = run(&experiment, dir.path());
     assert_eq!(
         summary.metrics.overall.sr,
@@ -200,7 +200,7 @@ fn a_python_pick_skill_scores_like_the_builtin() {
         summary.trials.iter().map(|t| &t.record).collect::<Vec<_>>()
     );
     let journal =
-        std::fs::read_to_string(dir.path().join("run/journals/t03-1.jsonl")).expect("journal");
+        std::fs::read_to_string(dir.path().join("run/journals/t003-1.jsonl")).expect("journal");
     assert!(
         journal.contains("\"skill\":\"py-pick\""),
         "the Python skill ran the picks"

@@ -7,7 +7,7 @@ use homie_tests::{answer, builtin_skills, bundled_task, exact_settings, rounds, 
 fn run(subtasks: &[&str]) -> TrialOutput {
     let answers = subtasks.iter().map(|s| answer(s)).collect();
     run_scripted(
-        &bundled_task("t01"),
+        &bundled_task("t001"),
         answers,
         &mut builtin_skills(),
         exact_settings(),
@@ -139,7 +139,7 @@ fn a_released_door_stays_where_it_was_left() {
     use homie_plugin_api::{Action, RobotSpec, SkillCommand, Subtask};
     use homie_tests::{entity, execute_direct};
 
-    let task = bundled_task("t08");
+    let task = bundled_task("t008");
     let mut world = World::new(
         task.scene.clone(),
         RobotSpec::default(),
@@ -168,7 +168,7 @@ fn skills_fail_on_closed_containers_when_called_past_the_checks() {
     use homie_plugin_api::{Action, RobotSpec, Subtask};
     use homie_tests::{entity, execute_direct};
 
-    let task = bundled_task("t03");
+    let task = bundled_task("t003");
     let mut world = World::new(
         task.scene.clone(),
         RobotSpec::default(),

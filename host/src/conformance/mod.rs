@@ -170,67 +170,39 @@ pub fn micro_scene() -> Result<crate::scene::Scene, crate::source::SourceError> 
 }
 
 /// A plugin under test.
-pub enum Subject {
-    /// A planner.
-    Planner(Box<dyn homie_plugin_api::Planner>),
-    /// A skill.
-    Skill(Box<dyn homie_plugin_api::Skill>),
-}
+pub type Subject = crate::plugins::Plugin;
 
-/// Loads the plugin called `name`: a built-in skill or planner, or a `[plugins.*]` entry of
-/// `config`.
+/// Loads the plugin called `name`: a `plugin.toml` manifest (a path), a `[plugins.*]` entry of
+/// `config`, or a built-in skill or planner.
 pub fn load_subject(
     name: &str,
     config: Option<&crate::experiment::Config>,
 ) -> Result<Subject, String> {
-    use crate::plugins::process::{Connection, ProcessPlanner, ProcessSkill};
-    if let Some(config) = config
-        && let Some(process) = config.process_plugin(name, 10.0)
-    {
-        let (kind, ..) = Connection::new(process.clone())
-            .handshake_any()
-            .map_err(|e| e.to_string())?;
-        return match kind.as_str() {
-            "planner" => Ok(Subject::Planner(Box::new(
-                ProcessPlanner::start(process).map_err(|e| e.to_string())?,
-            ))),
-            "skill" => Ok(Subject::Skill(Box::new(
-                ProcessSkill::start(process).map_err(|e| e.to_string())?,
-            ))),
-            other => Err(format!(
-                "plugin `{name}` is a `{other}`, neither a planner nor a skill"
-            )),
-        };
+    let path = std::path::Path::new(name);
+    if path.extension().is_some_and(|e| e == "toml") && path.is_file() {
+        let spec = crate::plugins::manifest::load(path, None).map_err(|e| e.to_string())?;
+        return spec.open(None).map_err(|e| e.to_string());
     }
-    if let Some(config) = config
-        && let Some(native) = config.native_plugin(name)
-    {
-        use crate::plugins::native::{NativeKind, NativeLibrary, NativePlanner, NativeSkill};
-        let library = NativeLibrary::open(&native).map_err(|e| e.to_string())?;
-        return match library.kind() {
-            NativeKind::Planner => Ok(Subject::Planner(Box::new(
-                NativePlanner::from_library(library).map_err(|e| e.to_string())?,
-            ))),
-            NativeKind::Skill => Ok(Subject::Skill(Box::new(
-                NativeSkill::from_library(library).map_err(|e| e.to_string())?,
-            ))),
-        };
+    if let Some(spec) = config.and_then(|c| c.plugin(name)) {
+        return spec.open(None).map_err(|e| e.to_string());
     }
     if let Some(skill) = homie_skills::builtin_skill(name) {
         return Ok(Subject::Skill(skill));
     }
-    if name.eq_ignore_ascii_case("oracle") {
-        return Ok(Subject::Planner(Box::new(
-            homie_planners::OraclePlanner::new(),
-        )));
+    if let Ok(planner) = homie_planners::builtin_planner(
+        &name.to_lowercase(),
+        &homie_planners::PlannerOptions::new(),
+    ) {
+        return Ok(Subject::Planner(planner));
     }
     Err(format!(
-        "no plugin named `{name}` (built-in: {}, oracle{})",
+        "no plugin named `{name}` (built-in: {}, {}{})",
         homie_skills::SKILL_NAMES.join(", "),
+        homie_planners::builtin_planner_names().join(", "),
         if config.is_some() {
-            "; or a [plugins.*] entry of the configuration"
+            "; or a [plugins.*] entry of the configuration, or a plugin.toml"
         } else {
-            "; pass --config for configured plugins"
+            "; or a plugin.toml; pass --config for configured plugins"
         }
     ))
 }

@@ -7,8 +7,8 @@ use crate::plugins::guarded;
 use crate::world::World;
 use homie_plugin_api::text::{parse_response, render_instruction, system_prompt};
 use homie_plugin_api::{
-    API_VERSION, Action, HistoryEntry, ModelInfo, Observation, PlanRequest, Planner, Prompt,
-    RobotSpec, Subtask, TrialStart,
+    API_VERSION, Action, Goal, GoalKind, HistoryEntry, ModelInfo, Observation, PlanRequest,
+    Planner, PlannerInfo, Prompt, RobotSpec, Subtask, TrialStart,
 };
 use std::sync::Arc;
 use std::time::Instant;
@@ -28,7 +28,7 @@ fn models() -> Vec<ModelInfo> {
         .collect()
 }
 
-fn start(privileged: bool) -> TrialStart {
+fn start(info: &PlannerInfo) -> TrialStart {
     let keypath = vec![
         Subtask::new(Action::GoTo, "block"),
         Subtask::new(Action::Pick, "block"),
@@ -42,8 +42,18 @@ fn start(privileged: bool) -> TrialStart {
         trial: 0,
         seed: 11,
         models: models(),
-        keypaths: if privileged {
+        keypaths: if info.privileged {
             vec![keypath]
+        } else {
+            Vec::new()
+        },
+        rooms: Vec::new(),
+        goals: if info.goal_informed {
+            vec![Goal {
+                kind: GoalKind::On,
+                objects: vec!["block".to_string()],
+                place: Some("stand".to_string()),
+            }]
         } else {
             Vec::new()
         },
@@ -104,7 +114,7 @@ pub fn check_planner(planner: &mut dyn Planner, budgets: &Budgets) -> Report {
     };
     let world = World::new(scene, RobotSpec::default(), [4.0, 2.5, 0.0]);
     let canonical = request(observe(&world), Vec::new(), INSTRUCTION);
-    let trial = start(info.privileged);
+    let trial = start(&info);
     let ask = |planner: &mut dyn Planner, request: &PlanRequest| {
         guarded(|| {
             planner.begin_trial(&trial)?;

@@ -1,8 +1,8 @@
 //! The experiment configuration file (`config.toml`): which tasks, how many trials, which planner
 //! and skills, and the loop's limits. Relative paths are resolved against the file's directory.
 
-use crate::plugins::native::NativeConfig;
-use crate::plugins::process::{Framing, ProcessConfig};
+use crate::plugins::process::Framing;
+use crate::plugins::{PluginSpec, Transport};
 use crate::source::{Source, SourceError};
 use crate::trial::TrialSettings;
 use homie_plugin_api::{Action, CONTROL_HZ};
@@ -28,31 +28,39 @@ pub struct ConfigFile {
     pub limits: LimitsSection,
     /// `[plugins.NAME]`: plugins from outside the host, by name.
     #[serde(default)]
-    pub plugins: BTreeMap<String, PluginEntry>,
+    pub plugins: BTreeMap<String, Spanned<PluginEntry>>,
 }
 
-/// `[plugins.NAME]`: a planner or skill loaded from outside the host.
+/// `[plugins.NAME]`: a planner or skill loaded from outside the host. Either `kind` with the
+/// fields of that transport, or `manifest` naming the plugin's own `plugin.toml` (then only the
+/// limits may be set here, overriding the manifest's).
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PluginEntry {
-    /// Transport: `process` or `native`.
-    pub kind: Spanned<String>,
+    /// Transport: `process`, `native` or `wasm`.
+    pub kind: Option<Spanned<String>>,
+    /// The plugin's `plugin.toml`, relative to the config file (instead of `kind`).
+    pub manifest: Option<Spanned<String>>,
     /// Program to run (process): a name looked up on PATH, or a path relative to the config file.
     pub command: Option<String>,
     /// Its arguments; the process runs in the config file's directory.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub args: Vec<String>,
     /// Message framing (process): `lines` (default) or `length`.
     #[serde(default)]
     pub framing: Framing,
-    /// Deadline of each call, s (default 30 for planners, 2 for skills).
+    /// Deadline of each call, s (default 30 for planners, 2 for skills, 1 for WebAssembly).
     pub timeout_seconds: Option<f64>,
-    /// Deadline of the start-up handshake, s (default 10).
+    /// Deadline of the start-up handshake, s (process; default 10).
     pub startup_seconds: Option<f64>,
-    /// The dynamic library (native), relative to the config file.
+    /// The dynamic library (native) or component (wasm), relative to the config file.
     pub path: Option<String>,
-    /// The sha256 (64 hex digits) the library must have (native); checked before loading.
+    /// The sha256 (64 hex digits) the file must have (native, wasm); checked before loading.
     pub sha256: Option<String>,
+    /// Fuel (roughly, WebAssembly instructions) one call may use (wasm).
+    pub fuel: Option<u64>,
+    /// Largest linear memory of the component, MiB (wasm; default 256, at most 1024).
+    pub memory_mib: Option<u64>,
 }
 
 /// `[experiment]`.
@@ -256,6 +264,8 @@ pub struct Config {
     pub output: PathBuf,
     /// Loop settings derived from `[limits]`.
     pub settings: TrialSettings,
+    /// The `[plugins.*]` entries, resolved (manifests read, paths resolved).
+    pub plugins: BTreeMap<String, PluginSpec>,
 }
 
 /// Reads and validates a configuration file.
@@ -304,77 +314,16 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
         ticks(&limits.navigation_seconds, "limits.navigation_seconds")?;
     settings.execution.manipulation_ticks =
         ticks(&limits.manipulation_seconds, "limits.manipulation_seconds")?;
+    let base_dir = if base.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        base
+    };
+    let mut plugins = BTreeMap::new();
     for (name, entry) in &file.plugins {
         let field = format!("plugins.{name}");
-        match entry.kind.get_ref().as_str() {
-            "process" => {
-                if entry.command.as_deref().is_none_or(|c| c.trim().is_empty()) {
-                    return Err(source.error(
-                        &entry.kind,
-                        &format!("{field}.command"),
-                        "a process plugin needs a command",
-                    ));
-                }
-                if entry.path.is_some() || entry.sha256.is_some() {
-                    return Err(source.error(
-                        &entry.kind,
-                        &format!("{field}.path"),
-                        "`path` and `sha256` are for native plugins; a process plugin takes `command` and `args`",
-                    ));
-                }
-            }
-            "native" => {
-                if entry.path.as_deref().is_none_or(|p| p.trim().is_empty()) {
-                    return Err(source.error(
-                        &entry.kind,
-                        &format!("{field}.path"),
-                        "a native plugin needs a path to its dynamic library",
-                    ));
-                }
-                if entry.command.is_some() || !entry.args.is_empty() {
-                    return Err(source.error(
-                        &entry.kind,
-                        &format!("{field}.command"),
-                        "`command` and `args` are for process plugins; a native plugin takes `path`",
-                    ));
-                }
-                if let Some(hash) = &entry.sha256
-                    && !(hash.len() == 64 && hash.chars().all(|c| c.is_ascii_hexdigit()))
-                {
-                    return Err(source.error(
-                        &entry.kind,
-                        &format!("{field}.sha256"),
-                        "must be 64 hexadecimal digits",
-                    ));
-                }
-            }
-            "wasm" => {
-                return Err(source.error(
-                    &entry.kind,
-                    &format!("{field}.kind"),
-                    "`wasm` plugins are not supported by this host yet (use `process` or `native`)",
-                ));
-            }
-            other => {
-                return Err(source.error(
-                    &entry.kind,
-                    &format!("{field}.kind"),
-                    format!("unknown plugin kind `{other}` (expected process or native)"),
-                ));
-            }
-        }
-        for (value, what) in [
-            (entry.timeout_seconds, "timeout_seconds"),
-            (entry.startup_seconds, "startup_seconds"),
-        ] {
-            if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
-                return Err(source.error(
-                    &entry.kind,
-                    &format!("{field}.{what}"),
-                    "must be a positive number of seconds",
-                ));
-            }
-        }
+        let spec = resolve_plugin(&source, name, entry, &field, base_dir, true)?;
+        plugins.insert(name.clone(), spec);
     }
     let builtin = homie_planners::builtin_planner_names();
     let name = file.planner.name.get_ref();
@@ -403,6 +352,7 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
         }
     }
     Ok(Config {
+        plugins,
         task_paths: file.experiment.tasks.iter().map(|t| base.join(t)).collect(),
         output: base.join(&file.experiment.output),
         path: path.to_path_buf(),
@@ -411,53 +361,187 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
     })
 }
 
+/// Resolves one plugin entry (a `[plugins.NAME]` table of `source`, or a manifest's `[load]`
+/// table) into a [`PluginSpec`]: checks that the fields fit the transport and resolves paths
+/// against `base`. `field` is the entry's dotted name in `source`; `allow_manifest` is false
+/// inside a manifest (manifests do not chain).
+pub(crate) fn resolve_plugin(
+    source: &Source,
+    name: &str,
+    entry: &Spanned<PluginEntry>,
+    field: &str,
+    base: &Path,
+    allow_manifest: bool,
+) -> Result<PluginSpec, SourceError> {
+    let at = |what: &str, message: String| source.error(entry, &format!("{field}.{what}"), message);
+    let value = entry.get_ref();
+    let seconds = |value: Option<f64>, what: &str| -> Result<Option<Duration>, SourceError> {
+        match value {
+            None => Ok(None),
+            Some(v) if v.is_finite() && v > 0.0 && v <= 3600.0 => {
+                Ok(Some(Duration::from_secs_f64(v)))
+            }
+            Some(_) => Err(at(what, "must be a number of seconds in (0, 3600]".into())),
+        }
+    };
+    let timeout = seconds(value.timeout_seconds, "timeout_seconds")?;
+    let startup = seconds(value.startup_seconds, "startup_seconds")?;
+    if value.fuel == Some(0) {
+        return Err(at("fuel", "must be positive".into()));
+    }
+    if let Some(mib) = value.memory_mib
+        && !(1..=1024).contains(&mib)
+    {
+        return Err(at("memory_mib", "must be between 1 and 1024".into()));
+    }
+    let memory_bytes = value.memory_mib.map(|mib| (mib as usize) << 20);
+    if let Some(manifest) = &value.manifest {
+        let manifest_field = format!("{field}.manifest");
+        if !allow_manifest {
+            return Err(source.error(
+                manifest,
+                &manifest_field,
+                "a manifest's [load] table cannot name another manifest",
+            ));
+        }
+        if value.kind.is_some()
+            || value.command.is_some()
+            || !value.args.is_empty()
+            || value.path.is_some()
+            || value.sha256.is_some()
+        {
+            return Err(source.error(
+                manifest,
+                &manifest_field,
+                "with `manifest`, the transport comes from the manifest; only timeout_seconds, \
+                 startup_seconds, fuel and memory_mib may be set beside it",
+            ));
+        }
+        let mut spec = crate::plugins::manifest::load(&base.join(manifest.get_ref()), Some(name))?;
+        spec.timeout = timeout.or(spec.timeout);
+        match &mut spec.transport {
+            Transport::Process {
+                startup_timeout, ..
+            } => *startup_timeout = startup.unwrap_or(*startup_timeout),
+            Transport::Wasm {
+                fuel,
+                memory_bytes: memory,
+                ..
+            } => {
+                *fuel = value.fuel.or(*fuel);
+                *memory = memory_bytes.or(*memory);
+            }
+            Transport::Native { .. } => {}
+        }
+        return Ok(spec);
+    }
+    let Some(kind) = &value.kind else {
+        return Err(at(
+            "kind",
+            "a plugin needs `kind` (process, native or wasm) or `manifest`".into(),
+        ));
+    };
+    let kind_error =
+        |what: &str, message: &str| source.error(kind, &format!("{field}.{what}"), message);
+    let needs_path = |transport: &str| -> Result<PathBuf, SourceError> {
+        match value.path.as_deref() {
+            Some(p) if !p.trim().is_empty() => Ok(base.join(p)),
+            _ => Err(kind_error(
+                "path",
+                &format!("a {transport} plugin needs `path` (its file, relative to this file)"),
+            )),
+        }
+    };
+    let sha256 = match &value.sha256 {
+        Some(hash) if !(hash.len() == 64 && hash.chars().all(|c| c.is_ascii_hexdigit())) => {
+            return Err(at("sha256", "must be 64 hexadecimal digits".into()));
+        }
+        hash => hash.as_ref().map(|h| h.trim().to_ascii_lowercase()),
+    };
+    let no_command = |transport: &str| -> Result<(), SourceError> {
+        if value.command.is_some() || !value.args.is_empty() {
+            Err(at(
+                "command",
+                format!(
+                    "`command` and `args` are for process plugins; a {transport} plugin takes `path`"
+                ),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let no_wasm_limits = |transport: &str| -> Result<(), SourceError> {
+        if value.fuel.is_some() || value.memory_mib.is_some() {
+            Err(at(
+                "fuel",
+                format!("`fuel` and `memory_mib` are for wasm plugins, not {transport} ones"),
+            ))
+        } else {
+            Ok(())
+        }
+    };
+    let transport = match kind.get_ref().as_str() {
+        "process" => {
+            let Some(command) = value.command.as_deref().filter(|c| !c.trim().is_empty()) else {
+                return Err(kind_error("command", "a process plugin needs a command"));
+            };
+            if value.path.is_some() || value.sha256.is_some() {
+                return Err(at(
+                    "path",
+                    "`path` and `sha256` are for native and wasm plugins; a process plugin takes \
+                     `command` and `args`"
+                        .into(),
+                ));
+            }
+            no_wasm_limits("process")?;
+            Transport::Process {
+                command: if command.contains('/') {
+                    base.join(command)
+                } else {
+                    PathBuf::from(command)
+                },
+                args: value.args.clone(),
+                directory: base.to_path_buf(),
+                framing: value.framing,
+                startup_timeout: startup.unwrap_or(Duration::from_secs(10)),
+            }
+        }
+        "native" => {
+            no_command("native")?;
+            no_wasm_limits("native")?;
+            Transport::Native {
+                path: needs_path("native")?,
+                sha256,
+            }
+        }
+        "wasm" => {
+            no_command("wasm")?;
+            Transport::Wasm {
+                path: needs_path("wasm")?,
+                sha256,
+                fuel: value.fuel,
+                memory_bytes,
+            }
+        }
+        other => {
+            return Err(kind_error(
+                "kind",
+                &format!("unknown plugin kind `{other}` (expected process, native or wasm)"),
+            ));
+        }
+    };
+    Ok(PluginSpec {
+        name: name.to_string(),
+        transport,
+        timeout,
+        manifest: None,
+    })
+}
+
 impl Config {
-    /// How to start the `[plugins.NAME]` entry `name` as a process, when it is one.
-    pub fn process_plugin(&self, name: &str, default_timeout: f64) -> Option<ProcessConfig> {
-        let entry = self.file.plugins.get(name)?;
-        if entry.kind.get_ref() != "process" {
-            return None;
-        }
-        let base = self.path.parent().unwrap_or_else(|| Path::new("."));
-        let directory = if base.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            base.to_path_buf()
-        };
-        let command = entry.command.as_deref()?;
-        let command = if command.contains('/') {
-            directory.join(command)
-        } else {
-            PathBuf::from(command)
-        };
-        Some(ProcessConfig {
-            name: name.to_string(),
-            command,
-            args: entry.args.clone(),
-            directory,
-            framing: entry.framing,
-            call_timeout: Duration::from_secs_f64(entry.timeout_seconds.unwrap_or(default_timeout)),
-            startup_timeout: Duration::from_secs_f64(entry.startup_seconds.unwrap_or(10.0)),
-        })
-    }
-
-    /// How to load the `[plugins.NAME]` entry `name` as a native library, when it is one.
-    pub fn native_plugin(&self, name: &str) -> Option<NativeConfig> {
-        self.native_config(name, self.file.plugins.get(name)?)
-    }
-
-    /// How to load `entry` (the `[plugins.NAME]` entry `name`) as a native library, when it is
-    /// one: its path resolved against the config file's directory.
-    pub fn native_config(&self, name: &str, entry: &PluginEntry) -> Option<NativeConfig> {
-        if entry.kind.get_ref() != "native" {
-            return None;
-        }
-        let base = self.path.parent().unwrap_or_else(|| Path::new("."));
-        Some(NativeConfig {
-            name: name.to_string(),
-            path: base.join(entry.path.as_deref()?),
-            sha256: entry.sha256.as_ref().map(|h| h.trim().to_ascii_lowercase()),
-        })
+    /// The `[plugins.NAME]` entry `name`, when there is one.
+    pub fn plugin(&self, name: &str) -> Option<&PluginSpec> {
+        self.plugins.get(name)
     }
 
     /// Planner options with path-like values (`script`) resolved against the config file.
@@ -541,10 +625,13 @@ mod tests {
             )),
         ))
         .expect("valid");
-        let native = config.native_plugin("n").expect("a native entry");
-        assert_eq!(native.path, dir.path().join("lib/libn.so"));
-        assert_eq!(native.sha256, Some("ab".repeat(32)));
-        assert!(config.process_plugin("n", 1.0).is_none());
+        assert_eq!(
+            config.plugin("n").map(|spec| &spec.transport),
+            Some(&Transport::Native {
+                path: dir.path().join("lib/libn.so"),
+                sha256: Some("ab".repeat(32)),
+            })
+        );
 
         let err = load(&write(dir.path(), &with(""))).expect_err("no path");
         assert_eq!(err.field, "plugins.n.path", "{err}");
@@ -560,5 +647,89 @@ mod tests {
         ))
         .expect_err("process field");
         assert_eq!(err.field, "plugins.n.command", "{err}");
+        let err =
+            load(&write(dir.path(), &with("path = \"x.so\"\nfuel = 5"))).expect_err("wasm field");
+        assert_eq!(err.field, "plugins.n.fuel", "{err}");
+    }
+
+    #[test]
+    fn wasm_entries_carry_their_limits() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let with = |entry: &str| format!("{MINIMAL}\n[plugins.w]\nkind = \"wasm\"\n{entry}\n");
+        let config = load(&write(
+            dir.path(),
+            &with("path = \"w.wasm\"\ntimeout_seconds = 0.25\nfuel = 7\nmemory_mib = 16"),
+        ))
+        .expect("valid");
+        let spec = config.plugin("w").expect("entry");
+        assert_eq!(spec.timeout, Some(Duration::from_millis(250)));
+        assert_eq!(
+            spec.transport,
+            Transport::Wasm {
+                path: dir.path().join("w.wasm"),
+                sha256: None,
+                fuel: Some(7),
+                memory_bytes: Some(16 << 20),
+            }
+        );
+        for (entry, field) in [
+            (
+                "path = \"w.wasm\"\nmemory_mib = 4096",
+                "plugins.w.memory_mib",
+            ),
+            ("path = \"w.wasm\"\nfuel = 0", "plugins.w.fuel"),
+            (
+                "path = \"w.wasm\"\ntimeout_seconds = -1.0",
+                "plugins.w.timeout_seconds",
+            ),
+            ("command = \"w\"", "plugins.w.command"),
+            ("", "plugins.w.path"),
+        ] {
+            let err = load(&write(dir.path(), &with(entry))).expect_err(entry);
+            assert_eq!(err.field, field, "{err}");
+        }
+    }
+
+    #[test]
+    fn an_entry_may_point_at_the_plugins_own_manifest() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        std::fs::create_dir_all(dir.path().join("plugins/p")).expect("mkdir");
+        std::fs::write(
+            dir.path().join("plugins/p/plugin.toml"),
+            "name = \"p\"\nversion = \"1.0.0\"\napi_version = \"0.2\"\nrole = \"planner\"\n\n\
+             [load]\nkind = \"process\"\ncommand = \"./p.py\"\n",
+        )
+        .expect("write manifest");
+        let text = format!(
+            "{MINIMAL}\n[plugins.mine]\nmanifest = \"plugins/p/plugin.toml\"\ntimeout_seconds = 5\n"
+        );
+        let config = load(&write(dir.path(), &text)).expect("valid");
+        let spec = config.plugin("mine").expect("entry");
+        assert_eq!(spec.name, "mine");
+        assert_eq!(spec.timeout, Some(Duration::from_secs(5)));
+        let Transport::Process {
+            command, directory, ..
+        } = &spec.transport
+        else {
+            panic!("a process plugin: {spec:?}");
+        };
+        assert_eq!(command, &dir.path().join("plugins/p/./p.py"));
+        assert_eq!(directory, &dir.path().join("plugins/p"));
+        assert_eq!(
+            spec.manifest.as_ref().map(|m| m.version.as_str()),
+            Some("1.0.0")
+        );
+
+        let text = format!(
+            "{MINIMAL}\n[plugins.mine]\nmanifest = \"plugins/p/plugin.toml\"\ncommand = \"x\"\n"
+        );
+        let err = load(&write(dir.path(), &text)).expect_err("both");
+        assert_eq!(err.field, "plugins.mine.manifest", "{err}");
+        let text = format!("{MINIMAL}\n[plugins.mine]\nmanifest = \"nowhere/plugin.toml\"\n");
+        let err = load(&write(dir.path(), &text)).expect_err("missing manifest");
+        assert!(err.to_string().contains("nowhere/plugin.toml"), "{err}");
+        let text = format!("{MINIMAL}\n[plugins.mine]\ntimeout_seconds = 5\n");
+        let err = load(&write(dir.path(), &text)).expect_err("neither");
+        assert_eq!(err.field, "plugins.mine.kind", "{err}");
     }
 }

@@ -3,7 +3,8 @@
 //!
 //! Run directory layout:
 //! - `config.toml`: the configuration as resolved (defaults filled in);
-//! - `manifest.json`: host version, planner, skills, tasks, seeds;
+//! - `manifest.json`: host version, planner, skills, the plugins from outside the host with the
+//!   sha256 of their files, tasks, seeds;
 //! - `journals/<task>-<trial>.jsonl`: one journal per trial (written whole, then renamed into
 //!   place, so a journal is either complete or absent);
 //! - `trials.json`: the scored record of every trial;
@@ -13,8 +14,7 @@
 
 pub mod config;
 
-use crate::plugins::native::{NativePlanner, NativeSkill};
-use crate::plugins::process::{ProcessPlanner, ProcessSkill};
+use crate::plugins::spec::Fingerprint;
 use crate::plugins::{PluginError, SkillSet, builtin_planner};
 use crate::source::SourceError;
 use crate::task::{self, Task};
@@ -109,6 +109,8 @@ struct Manifest<'a> {
     skills: Vec<String>,
     seed: u64,
     trials_per_task: u32,
+    /// The plugins from outside the host this run used, with the sha256 of their files.
+    plugins: Vec<Fingerprint>,
     tasks: Vec<ManifestTask<'a>>,
 }
 
@@ -169,27 +171,16 @@ pub fn journal_bytes(journal: &[JournalLine]) -> Vec<u8> {
     bytes
 }
 
-/// Default per-call deadline of process planners, s.
-const PLANNER_TIMEOUT: f64 = 30.0;
-/// Default per-call deadline of process skills, s.
-const SKILL_TIMEOUT: f64 = 2.0;
-
-/// The planner a configuration names: built-in, or a `[plugins.*]` entry (process or native).
+/// The planner a configuration names: built-in, or a `[plugins.*]` entry.
 pub fn load_planner(config: &Config) -> Result<Box<dyn Planner>, PluginError> {
     let name = config.file.planner.name.get_ref();
-    if let Some(native) = config.native_plugin(name) {
-        return Ok(Box::new(NativePlanner::load(&native)?));
-    }
-    match config.process_plugin(name, PLANNER_TIMEOUT) {
-        Some(process) => Ok(Box::new(
-            ProcessPlanner::start(process).map_err(|e| PluginError::Planner(e.to_string()))?,
-        )),
+    match config.plugin(name) {
+        Some(spec) => spec.open_planner(),
         None => builtin_planner(&name.to_lowercase(), &config.planner_options()),
     }
 }
 
-/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries (process
-/// or native).
+/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
 pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
     let bindings = config.file.skills.bindings();
     let mut skills: Vec<Box<dyn Skill>> = Vec::new();
@@ -198,15 +189,12 @@ pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
         if names.contains_key(name) {
             continue;
         }
-        let skill: Box<dyn Skill> = if let Some(native) = config.native_plugin(name) {
-            Box::new(NativeSkill::load(&native)?)
-        } else if let Some(process) = config.process_plugin(name, SKILL_TIMEOUT) {
-            Box::new(ProcessSkill::start(process).map_err(|e| PluginError::Skill(e.to_string()))?)
-        } else {
-            homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
+        let skill: Box<dyn Skill> = match config.plugin(name) {
+            Some(spec) => spec.open_skill()?,
+            None => homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
                 name: name.clone(),
                 known: homie_skills::SKILL_NAMES.join(", "),
-            })?
+            })?,
         };
         let info_name =
             crate::plugins::guarded(|| skill.info().name).map_err(PluginError::Skill)?;
@@ -224,6 +212,19 @@ pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
 }
 
 impl Experiment {
+    /// Fingerprints of the `[plugins.*]` entries the planner and skill bindings use.
+    fn used_plugins(&self) -> Vec<Fingerprint> {
+        let file = &self.config.file;
+        let used: std::collections::BTreeSet<String> =
+            std::iter::once(file.planner.name.get_ref().clone())
+                .chain(file.skills.bindings().into_values())
+                .collect();
+        used.iter()
+            .filter_map(|name| self.config.plugin(name))
+            .map(|spec| spec.fingerprint())
+            .collect()
+    }
+
     /// Loads a configuration and its tasks.
     pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
         let config = config::load(path)?;
@@ -274,6 +275,7 @@ impl Experiment {
             skills: skills.models().into_iter().map(|m| m.name).collect(),
             seed,
             trials_per_task: trials,
+            plugins: self.used_plugins(),
             tasks: self
                 .tasks
                 .iter()

@@ -1,10 +1,16 @@
 //! Plugins the host drives: skills bound to actions and the planner. This module holds the
 //! built-in transport (trait objects from a compile-time registry) and the guard that contains a
-//! plugin's panics; [`process`] (child processes) and [`native`] (dynamic libraries loaded
-//! in-process) are the transports for plugins from outside.
+//! plugin's panics; [`process`] (child processes), [`native`] (dynamic libraries loaded
+//! in-process) and WebAssembly components (the `homie-wasm` crate, cargo feature `wasm`) are the
+//! transports for plugins from outside, which [`spec::PluginSpec`] opens uniformly and
+//! [`manifest`] describes.
 
+pub mod manifest;
 pub mod native;
 pub mod process;
+pub mod spec;
+
+pub use spec::{Description, Plugin, PluginSpec, Role, Transport};
 
 use homie_plugin_api::{API_VERSION, Action, ModelInfo, Planner, Skill, SkillInfo};
 use std::collections::BTreeMap;
@@ -51,12 +57,40 @@ pub enum PluginError {
         /// What went wrong.
         message: String,
     },
+    /// A plugin from outside the host could not be loaded.
+    #[error("plugin `{name}`: {message}")]
+    Load {
+        /// The plugin (its configuration entry).
+        name: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A plugin does not match what its `plugin.toml` declares.
+    #[error("plugin `{name}` does not match its manifest {}: {message}", path.display())]
+    Manifest {
+        /// The plugin (its configuration entry).
+        name: String,
+        /// The manifest file.
+        path: std::path::PathBuf,
+        /// The mismatch.
+        message: String,
+    },
     /// A planner could not be built.
     #[error("planner: {0}")]
     Planner(String),
     /// A skill failed while describing itself.
     #[error("skill: {0}")]
     Skill(String),
+}
+
+/// The lower-case hex sha256 of a file.
+pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path)?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
 }
 
 /// Runs a plugin call, turning a panic into an error message.

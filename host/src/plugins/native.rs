@@ -15,8 +15,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::experiment::config::{Config, PluginEntry};
-use crate::plugins::PluginError;
+use crate::plugins::{PluginError, file_sha256};
 use homie_plugin_api::ffi::{
     CallError, HOMIE_ABI_VERSION, HOMIE_ENTRY_SYMBOL, HOMIE_KIND_PLANNER, HOMIE_KIND_SKILL,
     HOMIE_METHOD_BEGIN, HOMIE_METHOD_BEGIN_TRIAL, HOMIE_METHOD_END, HOMIE_METHOD_INFO,
@@ -28,8 +27,7 @@ use homie_plugin_api::{
 };
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use sha2::{Digest, Sha256};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// How to load a native plugin.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -59,13 +57,6 @@ impl NativeKind {
             NativeKind::Skill => "skill",
         }
     }
-}
-
-/// The lower-case hex sha256 of a file.
-pub fn file_sha256(path: &Path) -> std::io::Result<String> {
-    let bytes = std::fs::read(path)?;
-    let digest = Sha256::digest(&bytes);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
 }
 
 /// A loaded library: its validated table.
@@ -370,54 +361,6 @@ impl Skill for NativeSkill {
         }
         if let Err(error) = self.slot.call::<(), ()>(HOMIE_METHOD_END, "end", None) {
             tracing::warn!(plugin = %self.slot.name(), "{error}");
-        }
-    }
-}
-
-/// Describes a `kind = "native"` entry for `homie plugins list`: loads the library (checking its
-/// sha256, ABI, API version and kind) and asks its info. Returns, like the process transport's
-/// `Connection::handshake_any`, `(kind, version, api, actions)`: `planner` or `skill`, the
-/// plugin's own version, its plugin API version, and the actions it implements (`Go to, Pick`)
-/// or `plans` for a planner.
-pub fn describe(
-    name: &str,
-    entry: &PluginEntry,
-    config: &Config,
-) -> Result<(String, String, String, String), PluginError> {
-    let native = config
-        .native_config(name, entry)
-        .ok_or_else(|| PluginError::Native {
-            name: name.to_string(),
-            path: PathBuf::new(),
-            message: format!("`{}` is not a native plugin entry", entry.kind.get_ref()),
-        })?;
-    let library = NativeLibrary::open(&native)?;
-    match library.kind() {
-        NativeKind::Planner => {
-            let planner = NativePlanner::from_library(library)?;
-            let info = planner.info();
-            Ok((
-                "planner".to_string(),
-                info.version,
-                info.api_version.to_string(),
-                "plans".to_string(),
-            ))
-        }
-        NativeKind::Skill => {
-            let skill = NativeSkill::from_library(library)?;
-            let info = skill.info();
-            let actions = info
-                .actions
-                .iter()
-                .map(|a| a.as_str())
-                .collect::<Vec<_>>()
-                .join(", ");
-            Ok((
-                "skill".to_string(),
-                info.version,
-                info.api_version.to_string(),
-                actions,
-            ))
         }
     }
 }

@@ -365,39 +365,14 @@ impl Connection {
 }
 
 impl Connection {
-    /// Runs the handshake whatever the plugin's kind, for listing: kind, plugin version, API
-    /// version and what it does.
-    pub fn handshake_any(&mut self) -> Result<(String, String, String, String), PluginError> {
+    /// Runs the handshake whatever the plugin's kind and stops the process: which kind
+    /// (`planner` or `skill`) the plugin says it is.
+    pub fn handshake_any(&mut self) -> Result<String, PluginError> {
         let params = json!({"protocol": PROTOCOL, "version": PROTOCOL_VERSION, "features": []});
         let value = self.call("hello", params, self.config.startup_timeout)?;
         let hello: Hello = decode(&self.config.name, "hello", value)?;
         self.stop();
-        let version = hello
-            .info
-            .get("version")
-            .and_then(Value::as_str)
-            .unwrap_or("?")
-            .to_string();
-        let api = hello
-            .info
-            .get("api_version")
-            .and_then(|v| serde_json::from_value::<homie_plugin_api::ApiVersion>(v.clone()).ok())
-            .map_or_else(|| "?".to_string(), |v| v.to_string());
-        let actions = match hello.kind.as_str() {
-            "skill" => hello
-                .info
-                .get("actions")
-                .and_then(Value::as_array)
-                .map(|a| {
-                    a.iter()
-                        .filter_map(Value::as_str)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                })
-                .unwrap_or_default(),
-            _ => "plans".to_string(),
-        };
-        Ok((hello.kind, version, api, actions))
+        Ok(hello.kind)
     }
 }
 

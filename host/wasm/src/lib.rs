@@ -14,10 +14,11 @@
 //!
 //! Messages cross the boundary as JSON strings of the `homie-plugin-api` serde types, the same
 //! encoding as the process protocol. Load a skill with [`WasmSkill::load`], a planner with
-//! [`WasmPlanner::load`], or ask what a component is with [`describe`].
+//! [`WasmPlanner::load`], or a component of either kind with [`load_any`].
 
 mod cache;
 mod engine;
+pub mod guest;
 mod planner;
 mod skill;
 
@@ -154,45 +155,26 @@ pub enum WasmError {
     },
 }
 
-/// What [`describe`] reports: kind (`skill` or `planner`), plugin version, API version and
-/// the actions it implements (`Pick, Put`; `plans` for a planner).
-pub type Description = (String, String, String, String);
+/// A component of either kind, as [`load_any`] found it.
+#[derive(Debug)]
+pub enum WasmPlugin {
+    /// A `skill-plugin` component.
+    Skill(WasmSkill),
+    /// A `planner-plugin` component.
+    Planner(WasmPlanner),
+}
 
-/// Loads the component of `config` and reports what it is, as the host's `plugins list` shows
-/// it: kind (`skill` or `planner`), plugin version, API version (`0.1`) and actions (`Pick`;
-/// `plans` for planners). Fails on a component that is neither, or whose API version this host
-/// does not accept.
-pub fn describe(config: &WasmConfig) -> Result<Description, WasmError> {
+/// Loads the component of `config` as whichever kind it is: a skill or a planner. Fails on a
+/// component that is neither, or whose API version this host does not accept.
+pub fn load_any(config: &WasmConfig) -> Result<WasmPlugin, WasmError> {
     let loaded = load_component(config)?;
     match skill::SkillRuntime::new(config, &loaded) {
-        Ok(runtime) => {
-            let info = runtime.info().clone();
-            let actions = info
-                .actions
-                .iter()
-                .map(|a| a.as_str())
-                .collect::<Vec<_>>()
-                .join(", ");
-            Ok((
-                "skill".into(),
-                info.version,
-                info.api_version.to_string(),
-                actions,
-            ))
-        }
+        Ok(runtime) => Ok(WasmPlugin::Skill(WasmSkill::from_runtime(runtime))),
         Err(WasmError::NotAPlugin {
             reason: skill_reason,
             ..
         }) => match planner::PlannerRuntime::new(config, &loaded) {
-            Ok(runtime) => {
-                let info = runtime.info().clone();
-                Ok((
-                    "planner".into(),
-                    info.version,
-                    info.api_version.to_string(),
-                    "plans".into(),
-                ))
-            }
+            Ok(runtime) => Ok(WasmPlugin::Planner(WasmPlanner::from_runtime(runtime))),
             Err(WasmError::NotAPlugin {
                 reason: planner_reason,
                 ..

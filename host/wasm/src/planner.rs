@@ -65,6 +65,7 @@ impl PlannerRuntime {
                 version: String::new(),
                 api_version: homie_plugin_api::API_VERSION,
                 privileged: false,
+                goal_informed: false,
             },
             from_cache: loaded.from_cache,
         };
@@ -78,11 +79,6 @@ impl PlannerRuntime {
         check_api(&name, info.api_version)?;
         runtime.info = info;
         Ok(runtime)
-    }
-
-    /// The guest's info, as read at load.
-    pub(crate) fn info(&self) -> &PlannerInfo {
-        &self.info
     }
 
     /// Creates an instance (and replays the trial's `begin-trial`).
@@ -153,9 +149,13 @@ impl WasmPlanner {
     /// it is a planner and that its API version is accepted.
     pub fn load(config: &WasmConfig) -> Result<WasmPlanner, WasmError> {
         let loaded = load_component(config)?;
-        Ok(WasmPlanner {
-            runtime: PlannerRuntime::new(config, &loaded)?,
-        })
+        Ok(WasmPlanner::from_runtime(PlannerRuntime::new(
+            config, &loaded,
+        )?))
+    }
+
+    pub(crate) fn from_runtime(runtime: PlannerRuntime) -> WasmPlanner {
+        WasmPlanner { runtime }
     }
 
     /// Whether the compiled component came from the on-disk cache.

@@ -94,11 +94,6 @@ impl SkillRuntime {
         Ok(runtime)
     }
 
-    /// The guest's info, as read at load.
-    pub(crate) fn info(&self) -> &SkillInfo {
-        &self.info
-    }
-
     /// Creates an instance (store, guest resource; replays the attempt's `begin`).
     fn instantiate(&self) -> Result<Live, String> {
         let mut store = new_store(&self.limits).map_err(|e| e.to_string())?;
@@ -181,9 +176,11 @@ impl WasmSkill {
     /// it is a skill and that its API version is accepted.
     pub fn load(config: &WasmConfig) -> Result<WasmSkill, WasmError> {
         let loaded = load_component(config)?;
-        Ok(WasmSkill {
-            runtime: SkillRuntime::new(config, &loaded)?,
-        })
+        Ok(WasmSkill::from_runtime(SkillRuntime::new(config, &loaded)?))
+    }
+
+    pub(crate) fn from_runtime(runtime: SkillRuntime) -> WasmSkill {
+        WasmSkill { runtime }
     }
 
     /// Whether the compiled component came from the on-disk cache.

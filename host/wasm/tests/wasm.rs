@@ -11,7 +11,7 @@ use homie_plugin_api::{
 };
 use homie_skills::Pick;
 use homie_skills::testing::Sim;
-use homie_wasm::{WasmConfig, WasmError, WasmLimits, WasmPlanner, WasmSkill, describe};
+use homie_wasm::{WasmConfig, WasmError, WasmLimits, WasmPlanner, WasmPlugin, WasmSkill, load_any};
 use std::path::Path;
 use std::time::{Duration, Instant};
 use support::guests;
@@ -170,6 +170,8 @@ fn wasm_keypath_planner_answers_like_the_oracle() {
             Subtask::new(Action::GoTo, "table"),
             Subtask::new(Action::Pick, "apple"),
         ]],
+        rooms: Vec::new(),
+        goals: Vec::new(),
     };
     wasm.begin_trial(&start).expect("begin wasm");
     oracle.begin_trial(&start).expect("begin oracle");
@@ -196,18 +198,16 @@ fn wasm_keypath_planner_answers_like_the_oracle() {
 }
 
 #[test]
-fn describe_reports_kind_version_api_and_actions() {
+fn load_any_finds_the_kind_of_a_component() {
     let cache = tempdir();
-    let (kind, version, api, actions) =
-        describe(&config("wasm-pick", &guests().pick, cache.path())).expect("skill");
-    assert_eq!(kind, "skill");
-    assert_eq!(version, Pick::new().info().version);
-    assert_eq!(api, API_VERSION.to_string());
-    assert_eq!(actions, "Pick");
-    let (kind, _, api, actions) =
-        describe(&config("wasm-keypath", &guests().keypath, cache.path())).expect("planner");
-    assert_eq!((kind.as_str(), actions.as_str()), ("planner", "plans"));
-    assert_eq!(api, API_VERSION.to_string());
+    match load_any(&config("wasm-pick", &guests().pick, cache.path())).expect("skill") {
+        WasmPlugin::Skill(skill) => assert_eq!(skill.info(), Pick::new().info()),
+        WasmPlugin::Planner(_) => panic!("the pick component is a skill"),
+    }
+    match load_any(&config("wasm-keypath", &guests().keypath, cache.path())).expect("planner") {
+        WasmPlugin::Planner(planner) => assert_eq!(planner.info(), OraclePlanner::new().info()),
+        WasmPlugin::Skill(_) => panic!("the keypath component is a planner"),
+    }
 }
 
 #[test]
@@ -240,7 +240,7 @@ fn wrong_api_version_is_a_clear_error() {
         text.contains("99.0") && text.contains(&API_VERSION.to_string()),
         "{text}"
     );
-    assert!(matches!(describe(&cfg), Err(WasmError::ApiMismatch { .. })));
+    assert!(matches!(load_any(&cfg), Err(WasmError::ApiMismatch { .. })));
 }
 
 #[test]

@@ -42,7 +42,7 @@ fn scores_like_the_builtin_pick() {
     std::fs::write(
         &config,
         format!(
-            "[experiment]\nname = \"p\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t01\", \"t03\"]\n\n[planner]\nname = \"oracle\"\n\n[skills]\npick = \"ppick\"\n\n[plugins.ppick]\nkind = \"process\"\ncommand = \"{BINARY}\"\n",
+            "[experiment]\nname = \"p\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t001\", \"t003\"]\n\n[planner]\nname = \"oracle\"\n\n[skills]\npick = \"ppick\"\n\n[plugins.ppick]\nkind = \"process\"\ncommand = \"{BINARY}\"\n",
             repo().join("scenes/tasks").display()
         ),
     )

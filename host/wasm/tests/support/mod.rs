@@ -1,10 +1,10 @@
-//! Builds the guest components the tests load: `cargo build --target wasm32-unknown-unknown
-//! --release` of each guest crate into a target directory of its own (under the test target's
-//! temporary directory, so the outer build's lock is not contended), then componentizes the
-//! core modules with `wit-component`.
+//! Builds the guest components the tests load with `homie_wasm::guest` (what `homie wasm build`
+//! runs): `cargo build --target wasm32-unknown-unknown --release` of each guest crate into a
+//! target directory of its own (under the test target's temporary directory, so the outer
+//! build's lock is not contended), then componentizes the core modules. Every test binary of the workspace shares the same
+//! target directory (`CARGO_TARGET_TMPDIR` is workspace-wide), so the guests are compiled once.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 /// Paths of the built components.
@@ -26,8 +26,14 @@ pub fn guests() -> &'static Guests {
     GUESTS.get_or_init(build_all)
 }
 
+/// The workspace root: the nearest ancestor of the testing crate holding the WIT package (this
+/// file also serves the end-to-end tests in `tests/`).
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .find(|dir| dir.join("plugin-api/wit/homie.wit").is_file())
+        .expect("the testing crate lies inside the homie workspace")
+        .to_path_buf()
 }
 
 fn build_all() -> Guests {
@@ -68,48 +74,21 @@ fn build_all() -> Guests {
 
 /// Builds one guest crate and returns its core module's bytes.
 fn build(dir: &Path, extra: &[&str], target: &Path, artifact: &str) -> Vec<u8> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut command = Command::new(cargo);
-    command
-        .arg("build")
-        .arg("--quiet")
-        .arg("--manifest-path")
-        .arg(dir.join("Cargo.toml"))
-        .args(["--target", "wasm32-unknown-unknown", "--release"])
-        .args(extra)
-        .arg("--target-dir")
-        .arg(target);
-    // Nothing of the outer build's configuration applies to the guests.
-    for (key, _) in std::env::vars_os() {
-        let key = key.to_string_lossy().into_owned();
-        if (key.starts_with("CARGO_") && key != "CARGO_HOME")
-            || key.starts_with("RUSTFLAGS")
-            || key == "CARGO_ENCODED_RUSTFLAGS"
-        {
-            command.env_remove(&key);
-        }
-    }
-    let status = command.status().expect("run cargo for a guest");
-    assert!(
-        status.success(),
-        "building the guest {} failed (is the target installed? \
-         `rustup target add wasm32-unknown-unknown`)",
-        dir.display()
+    let module =
+        homie_wasm::guest::build(dir, extra, Some(target)).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        module.file_stem().and_then(|s| s.to_str()),
+        Some(artifact),
+        "the guest {} built {}",
+        dir.display(),
+        module.display()
     );
-    let module = target
-        .join("wasm32-unknown-unknown/release")
-        .join(format!("{artifact}.wasm"));
     std::fs::read(&module).expect("read the guest module")
 }
 
 /// Turns a core module with its component-type section into a component at `to`.
 fn componentize(module: &[u8], to: &Path) -> PathBuf {
-    let component = wit_component::ComponentEncoder::default()
-        .module(module)
-        .expect("component type section")
-        .validate(true)
-        .encode()
-        .expect("componentize");
+    let component = homie_wasm::guest::componentize(module, to).unwrap_or_else(|e| panic!("{e}"));
     std::fs::write(to, component).expect("write the component");
     to.to_path_buf()
 }

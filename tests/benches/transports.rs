@@ -1,13 +1,20 @@
-//! Per-tick call cost of one skill over different transports, on the same observation: the
-//! built-in pick skill as a trait object, and the same skill as a process plugin (both framings).
+//! Per-tick call cost of one skill over every transport, on the same observation: the built-in
+//! pick skill as a trait object, and the same algorithm as a native library, a WebAssembly
+//! component and a process plugin (both framings).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use homie::conformance::micro_scene;
+use homie::plugins::native::{NativeConfig, NativeSkill};
 use homie::plugins::process::{Framing, ProcessConfig, ProcessSkill};
 use homie::world::World;
 use homie_plugin_api::{Action, RobotSpec, Skill, SkillObservation, SkillRequest};
 use std::sync::Arc;
 use std::time::Duration;
+
+/// Builds the WebAssembly guest components (shared with homie-wasm's own tests).
+#[allow(dead_code)]
+#[path = "../../host/wasm/tests/support/mod.rs"]
+mod wasm_guests;
 
 fn sample() -> (SkillRequest, SkillObservation) {
     let scene = Arc::new(micro_scene().unwrap_or_else(|e| panic!("{e}")));
@@ -38,7 +45,7 @@ fn sample() -> (SkillRequest, SkillObservation) {
 fn process(framing: Framing) -> ProcessSkill {
     ProcessSkill::start(ProcessConfig {
         name: "process-pick".to_string(),
-        command: env!("CARGO_BIN_EXE_homie-process-pick").into(),
+        command: env!("HOMIE_PROCESS_PICK").into(),
         args: Vec::new(),
         directory: ".".into(),
         framing,
@@ -48,11 +55,27 @@ fn process(framing: Framing) -> ProcessSkill {
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
+fn native() -> NativeSkill {
+    NativeSkill::load(&NativeConfig {
+        name: "native-pick".to_string(),
+        path: env!("HOMIE_NATIVE_PICK").into(),
+        sha256: None,
+    })
+    .unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn wasm() -> homie_wasm::WasmSkill {
+    let config = homie_wasm::WasmConfig::new("wasm-pick", &wasm_guests::guests().pick);
+    homie_wasm::WasmSkill::load(&config).unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn bench_step(c: &mut Criterion) {
     let (request, observation) = sample();
     let mut group = c.benchmark_group("skill_step");
     let mut skills: Vec<(&str, Box<dyn Skill>)> = vec![
         ("builtin", Box::new(homie_skills::Pick::new())),
+        ("native", Box::new(native())),
+        ("wasm", Box::new(wasm())),
         ("process_lines", Box::new(process(Framing::Lines))),
         ("process_length", Box::new(process(Framing::Length))),
     ];

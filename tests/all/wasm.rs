@@ -1,0 +1,187 @@
+//! WebAssembly plugins in full runs: the wasm pick skill and keypath planner score like the
+//! built-ins, pass conformance (also through a `plugin.toml` manifest), and a misbehaving
+//! component (a trap, an endless loop, unbounded allocation) fails only its own subtasks with the
+//! reason recorded while the run finishes with every trial intact.
+
+use crate::wasm_guests::guests;
+use homie::conformance::{Budgets, check, load_subject};
+use homie::experiment::{Experiment, ExperimentError, RunSummary};
+use homie_metrics::TrialScore;
+use homie_plugin_api::Action;
+use homie_tests::{experiment_config, run_experiment};
+use std::path::Path;
+
+fn experiment(
+    dir: &Path,
+    planner: &str,
+    only: &[&str],
+    extra: &str,
+) -> Result<Experiment, ExperimentError> {
+    experiment_config(dir, planner, only, 1, extra)
+}
+
+/// A `[plugins.NAME]` entry for a component.
+fn plugin(name: &str, path: &Path, options: &str) -> String {
+    format!(
+        "[plugins.{name}]\nkind = \"wasm\"\npath = \"{}\"\n{options}\n",
+        path.display()
+    )
+}
+
+fn journal(dir: &Path, task: &str) -> String {
+    std::fs::read_to_string(dir.join(format!("run/journals/{task}-1.jsonl"))).expect("journal")
+}
+
+fn assert_all_succeed(summary: &RunSummary) {
+    for trial in &summary.trials {
+        assert!(
+            TrialScore::of(&trial.record).success,
+            "{} failed: {:?}",
+            trial.record.task_id,
+            trial.record
+        );
+    }
+    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+}
+
+#[test]
+fn the_wasm_pick_and_keypath_planner_score_like_the_builtins() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let extra = format!(
+        "[skills]\npick = \"wpick\"\n\n{}\n{}",
+        plugin("wpick", &guests().pick, ""),
+        plugin("wkeypath", &guests().keypath, "timeout_seconds = 5")
+    );
+    let experiment = experiment(dir.path(), "wkeypath", &["t001", "t003"], &extra).expect("loads");
+    let summary = run_experiment(&experiment, dir.path());
+    assert_eq!(summary.trials.len(), 2);
+    assert_all_succeed(&summary);
+    assert!(journal(dir.path(), "t003").contains("\"skill\":\"pick\""));
+    let manifest: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("run/manifest.json")).expect("manifest"),
+    )
+    .expect("json");
+    let plugins = manifest["plugins"].as_array().expect("plugins listed");
+    assert_eq!(plugins.len(), 2, "{plugins:?}");
+    let expected = homie::plugins::file_sha256(&guests().pick).expect("hash");
+    assert!(
+        plugins.iter().any(|p| p["name"] == "wpick"
+            && p["transport"] == "wasm"
+            && p["files"][0]["sha256"] == expected.as_str()),
+        "{plugins:?}"
+    );
+}
+
+#[test]
+fn a_misbehaving_component_fails_only_its_own_subtasks() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    // The fixture traps on `remote` (t002), loops forever on `banana` (t004) and allocates
+    // without bound on `milk` (t003).
+    let extra = format!(
+        "[skills]\npick = \"fault\"\n\n{}",
+        plugin(
+            "fault",
+            &guests().fault,
+            "timeout_seconds = 0.2\nmemory_mib = 32"
+        )
+    );
+    let experiment =
+        experiment(dir.path(), "oracle", &["t002", "t003", "t004"], &extra).expect("loads");
+    let summary = run_experiment(&experiment, dir.path());
+    assert_eq!(summary.trials.len(), 3, "every trial finished");
+    for (task, reason) in [
+        ("t002", "unreachable"),
+        ("t003", "memory cap of 33554432 bytes"),
+        ("t004", "deadline of 200 ms"),
+    ] {
+        let trial = summary
+            .trials
+            .iter()
+            .find(|t| t.record.task_id == task)
+            .expect("trial present");
+        let record = &trial.record;
+        let picks: Vec<_> = record
+            .attempts
+            .iter()
+            .filter(|a| a.action == Action::Pick)
+            .collect();
+        assert!(
+            !picks.is_empty() && picks.iter().all(|a| !a.success),
+            "{task}: {:?}",
+            record.attempts
+        );
+        assert!(
+            record
+                .attempts
+                .iter()
+                .any(|a| a.action == Action::GoTo && a.success),
+            "{task}: the other skills ran normally: {:?}",
+            record.attempts
+        );
+        assert!(record.aborted.is_none(), "{task}: {:?}", record.aborted);
+        let text = journal(dir.path(), task);
+        assert!(text.contains(reason), "{task}: `{reason}` recorded");
+        assert!(text.contains("Unable to pick, the subtask is too difficult to perform"));
+    }
+}
+
+#[test]
+fn wasm_plugins_pass_conformance_directly_and_through_a_manifest() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let extra = plugin("wpick", &guests().pick, "");
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
+    let budgets = Budgets {
+        episodes: 5,
+        ..Budgets::default()
+    };
+    let mut subject = load_subject("wpick", Some(&experiment.config)).expect("loads");
+    let report = check(&mut subject, &budgets);
+    assert!(report.passed, "{}", report.table());
+
+    let version = homie_skills::builtin_skill("pick")
+        .expect("built-in pick")
+        .info()
+        .version;
+    let manifest = |version: &str| {
+        let path = dir.path().join("plugin.toml");
+        std::fs::write(
+            &path,
+            format!(
+                "name = \"pick\"\nversion = \"{version}\"\napi_version = \"{}\"\nrole = \"skill\"\n\
+                 actions = [\"Pick\"]\n\n[load]\nkind = \"wasm\"\npath = \"{}\"\n",
+                homie_plugin_api::API_VERSION,
+                guests().pick.display()
+            ),
+        )
+        .expect("write manifest");
+        path
+    };
+    let path = manifest(&version);
+    let mut subject = load_subject(&path.display().to_string(), None).expect("loads");
+    let report = check(&mut subject, &budgets);
+    assert!(report.passed, "{}", report.table());
+
+    let path = manifest("9.9.9");
+    let error = load_subject(&path.display().to_string(), None).expect_err("mismatch");
+    assert!(
+        error.contains(&format!(
+            "version: declared 9.9.9, the plugin reports {version}"
+        )),
+        "{error}"
+    );
+}
+
+#[test]
+fn a_component_of_another_api_version_is_refused_at_load() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let extra = format!(
+        "[skills]\npick = \"old\"\n\n{}",
+        plugin("old", &guests().wrong_api, "")
+    );
+    let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
+    let error = match experiment.run(&dir.path().join("run"), false, |_, _| {}) {
+        Err(error) => error.to_string(),
+        Ok(_) => panic!("the component was accepted"),
+    };
+    assert!(error.contains("old") && error.contains("99.0"), "{error}");
+}
