@@ -47,6 +47,26 @@ pub enum Command {
         #[arg(long, default_value_t = 20.0)]
         p99_ms: f64,
     },
+    /// Check scenes, task files, suite declarations and configurations: names resolve, keypaths
+    /// and expert paths are executable and reach the goals, counts match the suite. Exits with
+    /// status 1 when a problem is found.
+    Validate {
+        /// Files or task directories (default: the bundled suite, scenes/suite.toml).
+        paths: Vec<PathBuf>,
+        /// Also run the oracle planner with the built-in skills on every task (3 trials each)
+        /// and list the tasks it finishes in fewer than 2.
+        #[arg(long)]
+        solve: bool,
+        /// Run directory of the `--solve` run.
+        #[arg(long, default_value = "runs/validate")]
+        out: PathBuf,
+        /// Seed of the `--solve` run.
+        #[arg(long, default_value_t = 2025)]
+        seed: u64,
+        /// Do not draw a progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Work with the original EMMOE-100 benchmark's files.
     Emmoe {
         /// What to do.
@@ -96,6 +116,48 @@ pub enum EmmoeCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+fn validate(
+    paths: Vec<PathBuf>,
+    solve: bool,
+    out: &std::path::Path,
+    seed: u64,
+    quiet: bool,
+) -> Result<String, CliError> {
+    use crate::validate::solve::{NEEDED, TRIALS};
+    let paths = if paths.is_empty() {
+        vec![PathBuf::from("scenes/suite.toml")]
+    } else {
+        paths
+    };
+    let report = crate::validate::validate(&paths);
+    let mut text = report.render();
+    let mut passed = report.passed();
+    if solve && passed {
+        let results = crate::validate::solve::solve(report.loaded.clone(), seed, out, !quiet)?;
+        let unsolved: Vec<String> = results
+            .iter()
+            .filter(|r| r.successes < NEEDED)
+            .map(|r| format!("{} ({}/{})", r.task, r.successes, r.trials))
+            .collect();
+        let imperfect = results.iter().filter(|r| r.successes < r.trials).count();
+        text.push_str(&format!(
+            "oracle: {} of {} tasks solved in at least {NEEDED} of {TRIALS} trials ({imperfect} below {TRIALS}/{TRIALS}); run directory {}\n",
+            results.len() - unsolved.len(),
+            results.len(),
+            out.display()
+        ));
+        if !unsolved.is_empty() {
+            text.push_str(&format!("unsolved: {}\n", unsolved.join(", ")));
+            passed = false;
+        }
+    }
+    if passed {
+        Ok(text)
+    } else {
+        Err(CliError::Failed(text))
+    }
 }
 
 fn emmoe(command: EmmoeCommand) -> Result<String, CliError> {
@@ -318,7 +380,9 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Source(_)
             | ExperimentError::Plugin(_)
             | ExperimentError::NoTasks(_) => CliError::Input(error.to_string()),
-            ExperimentError::Io { .. } => CliError::Run(error.to_string()),
+            ExperimentError::Io { .. } | ExperimentError::Worker(_) => {
+                CliError::Run(error.to_string())
+            }
         }
     }
 }
@@ -365,15 +429,28 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     bar.println(line);
                 }
             })?;
+            let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
+            let seconds = summary.seconds.max(1e-9);
             Ok(format!(
-                "\n{}\nrun directory: {}  ({} trials in {:.1} s)\n",
+                "\n{}\nrun directory: {}  ({} trials in {:.1} s on {} workers: {:.1} trials/s, \
+                 {:.0} physics steps/s)\n",
                 render_table(&summary.metrics),
                 summary.directory.display(),
                 summary.trials.len(),
-                summary.seconds
+                summary.seconds,
+                experiment.workers().min(summary.trials.len().max(1)),
+                summary.trials.len() as f64 / seconds,
+                steps as f64 / seconds
             ))
         }
         Command::Emmoe { command } => emmoe(command),
+        Command::Validate {
+            paths,
+            solve,
+            out,
+            seed,
+            quiet,
+        } => validate(paths, solve, &out, seed, quiet),
         Command::Plugins {
             command: PluginsCommand::List { config },
         } => plugins_table(config.as_deref()),

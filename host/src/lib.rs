@@ -16,4 +16,5 @@ pub mod scene;
 pub mod source;
 pub mod task;
 pub mod trial;
+pub mod validate;
 pub mod world;

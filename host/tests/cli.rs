@@ -391,3 +391,32 @@ fn emmoe_score_prints_the_five_numbers_as_json_and_import_writes_task_files() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn validate_checks_files_and_exits_1_on_a_problem() {
+    let scene = repo().join("scenes/apartment.toml").display().to_string();
+    let tasks = repo()
+        .join("scenes/tasks/apartment.toml")
+        .display()
+        .to_string();
+    let out = homie(&["validate", &scene, &tasks]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains("0 problems"), "{stdout}");
+
+    let dir = tempfile::tempdir().expect("tempdir");
+    let suite = write(
+        dir.path(),
+        "suite.toml",
+        &format!(
+            "[suite]\nname = \"s\"\ntasks = [\"{tasks}\"]\ntasks_total = 3\nsplits = {{}}\nattributes = {{}}\n"
+        ),
+    );
+    let out = homie(&["validate", &suite]);
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("suite.toml:4: field `suite.tasks_total`"),
+        "{stdout}"
+    );
+}

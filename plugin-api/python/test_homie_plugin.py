@@ -213,7 +213,7 @@ class ProtocolTest(PluginTest):
                 self.assertEqual(plugin.close(), 0)
 
     def test_skill_hello(self):
-        plugin = self.spawn(os.path.join(EXAMPLES, "wait_skill.py"))
+        plugin = self.spawn(os.path.join(EXAMPLES, "go_to_skill.py"))
         hello = plugin.result("hello", HELLO)
         self.assertEqual(hello["kind"], "skill")
         self.assertEqual(hello["info"], {"name": "py-go-to", "version": "0.1.0",
@@ -349,7 +349,7 @@ class WaitSkillTest(PluginTest):
     def test_turns_drives_and_reports(self):
         for framing in ("lines", "length"):
             with self.subTest(framing=framing):
-                plugin = self.spawn(os.path.join(EXAMPLES, "wait_skill.py"), framing=framing)
+                plugin = self.spawn(os.path.join(EXAMPLES, "go_to_skill.py"), framing=framing)
                 plugin.result("hello", HELLO)
                 self.assertIsNone(plugin.result("begin", skill_request(budget=10)))
                 facing_away = plugin.result("step", skill_observation(0, (0, 0, 3.0)))

@@ -1,7 +1,6 @@
 //! Whole experiments: the bundled default configuration, planners that always end, and the run
 //! directory.
 
-use homie::experiment::Experiment;
 use homie::trial::{TrialSpec, run_trial};
 use homie_metrics::score;
 use homie_planners::ScriptedPlanner;
@@ -10,21 +9,20 @@ use homie_tests::{answer, builtin_skills, bundled_tasks, root};
 use std::sync::Arc;
 
 #[test]
-fn oracle_with_builtin_skills_solves_the_bundled_tasks() {
-    let experiment = Experiment::load(&root().join("config.toml")).expect("default config loads");
+fn the_bundled_suite_validates_and_the_oracle_solves_every_task() {
+    // `homie validate --solve` on the bundled suite and the default configuration.
+    let report =
+        homie::validate::validate(&[root().join("scenes/suite.toml"), root().join("config.toml")]);
+    assert!(report.passed(), "{}", report.render());
+    let suite: Vec<_> = report.loaded[..100].to_vec();
     let dir = tempfile::tempdir().expect("tempdir");
-    let summary = experiment.run(dir.path(), false, |_, _| {}).expect("run");
-    assert_eq!(summary.trials.len(), experiment.tasks.len() * 3);
-    let failures: Vec<String> = summary
-        .trials
+    let results = homie::validate::solve::solve(suite, 2025, dir.path(), false).expect("runs");
+    assert_eq!(results.len(), 100);
+    let unsolved: Vec<_> = results
         .iter()
-        .filter(|t| !homie_metrics::TrialScore::of(&t.record).success)
-        .map(|t| format!("{} #{}", t.record.task_id, t.record.trial + 1))
+        .filter(|r| r.successes < homie::validate::solve::NEEDED)
         .collect();
-    let sr = summary.metrics.overall.sr.expect("trials ran");
-    assert!(sr >= 0.9, "oracle SR {sr:.2} < 0.9; failed: {failures:?}");
-    let goals = summary.metrics.goal_satisfied.expect("tasks have goals");
-    assert!(goals >= 0.9, "goal conditions hold in {goals:.2} of trials");
+    assert!(unsolved.is_empty(), "the oracle cannot finish {unsolved:?}");
     for file in [
         "config.toml",
         "manifest.json",
@@ -37,7 +35,7 @@ fn oracle_with_builtin_skills_solves_the_bundled_tasks() {
     let journals = std::fs::read_dir(dir.path().join("journals"))
         .expect("journals")
         .count();
-    assert_eq!(journals, summary.trials.len());
+    assert_eq!(journals, 300);
 }
 
 #[test]

@@ -245,7 +245,15 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             !info.name.trim().is_empty()
                 && !info.actions.is_empty()
                 && !info.actions.contains(&Action::End),
-            format!("name `{}`, actions {:?}", info.name, info.actions),
+            format!(
+                "name `{}`, actions {}",
+                info.name,
+                info.actions
+                    .iter()
+                    .map(|a| a.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
         ),
         Check::new(
             "api version",

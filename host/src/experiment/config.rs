@@ -83,6 +83,10 @@ pub struct ExperimentSection {
     /// Only run tasks whose id is listed (default: all).
     #[serde(default)]
     pub only: Vec<String>,
+    /// Trials run at once, each worker with its own planner and skills (0: one per core). The
+    /// results do not depend on it.
+    #[serde(default)]
+    pub workers: u32,
 }
 
 fn default_trials() -> Spanned<u32> {
@@ -270,7 +274,13 @@ pub struct Config {
 
 /// Reads and validates a configuration file.
 pub fn load(path: &Path) -> Result<Config, SourceError> {
-    let source = Source::read(path)?;
+    from_source(&Source::read(path)?, path)
+}
+
+/// Validates a configuration's text; `path` is where it lives (relative paths in it resolve
+/// against its directory).
+pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> {
+    let source = source.clone();
     let file: ConfigFile = source.parse()?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     let trials = *file.experiment.trials.get_ref();

@@ -48,6 +48,9 @@ pub enum ExperimentError {
         /// The cause.
         source: std::io::Error,
     },
+    /// A trial worker failed outside the trial loop's own containment.
+    #[error("{0}")]
+    Worker(String),
     /// No task matched.
     #[error("no tasks to run (check experiment.tasks and experiment.only in {0})")]
     NoTasks(PathBuf),
@@ -109,6 +112,8 @@ struct Manifest<'a> {
     skills: Vec<String>,
     seed: u64,
     trials_per_task: u32,
+    /// Trials run at once (each worker with its own planner and skills).
+    workers: usize,
     /// The plugins from outside the host this run used, with the sha256 of their files.
     plugins: Vec<Fingerprint>,
     tasks: Vec<ManifestTask<'a>>,
@@ -212,6 +217,14 @@ pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
 }
 
 impl Experiment {
+    /// How many trials run at once: `experiment.workers`, or every available core when 0.
+    pub fn workers(&self) -> usize {
+        match self.config.file.experiment.workers {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n as usize,
+        }
+    }
+
     /// Fingerprints of the `[plugins.*]` entries the planner and skill bindings use.
     fn used_plugins(&self) -> Vec<Fingerprint> {
         let file = &self.config.file;
@@ -257,13 +270,31 @@ impl Experiment {
     ) -> Result<RunSummary, ExperimentError> {
         let started = Instant::now();
         let file = &self.config.file;
-        let mut skills = load_skills(&self.config)?;
-        let planner_name = file.planner.name.get_ref().clone();
-        let mut planner = load_planner(&self.config)?;
-        let journals = directory.join("journals");
-        std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
         let trials = *file.experiment.trials.get_ref();
         let seed = file.experiment.seed;
+        let specs: Vec<TrialSpec> = self
+            .tasks
+            .iter()
+            .flat_map(|task| {
+                (0..trials).map(move |trial| TrialSpec {
+                    task: Arc::clone(task),
+                    trial,
+                    seed: trial_seed(seed, &task.id, trial),
+                    robot: RobotSpec::default(),
+                    settings: self.config.settings.clone(),
+                })
+            })
+            .collect();
+        let workers = self.workers().clamp(1, specs.len().max(1));
+        // Every worker drives its own planner and skills (and builds one World per trial), so
+        // a trial's outcome depends only on its spec: the same as a sequential run.
+        let mut sets = Vec::with_capacity(workers);
+        for _ in 0..workers {
+            sets.push((load_planner(&self.config)?, load_skills(&self.config)?));
+        }
+        let planner_name = file.planner.name.get_ref().clone();
+        let journals = directory.join("journals");
+        std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
 
         let resolved = toml::to_string_pretty(file).unwrap_or_default();
         write_atomic(&directory.join("config.toml"), resolved.as_bytes())?;
@@ -272,9 +303,10 @@ impl Experiment {
             api_version: homie_plugin_api::API_VERSION.to_string(),
             experiment: &file.experiment.name,
             planner: &planner_name,
-            skills: skills.models().into_iter().map(|m| m.name).collect(),
+            skills: sets[0].1.models().into_iter().map(|m| m.name).collect(),
             seed,
             trials_per_task: trials,
+            workers,
             plugins: self.used_plugins(),
             tasks: self
                 .tasks
@@ -289,9 +321,8 @@ impl Experiment {
         };
         write_atomic(&directory.join("manifest.json"), &json(&manifest))?;
 
-        let total = self.tasks.len() as u64 * u64::from(trials);
         let bar = if progress {
-            ProgressBar::new(total)
+            ProgressBar::new(specs.len() as u64)
         } else {
             ProgressBar::hidden()
         };
@@ -301,33 +332,65 @@ impl Experiment {
             )
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        let mut reports = Vec::new();
-        for task in &self.tasks {
-            for trial in 0..trials {
-                bar.set_message(format!("{} #{}", task.id, trial + 1));
-                let spec = TrialSpec {
-                    task: Arc::clone(task),
-                    trial,
-                    seed: trial_seed(seed, &task.id, trial),
-                    robot: RobotSpec::default(),
-                    settings: self.config.settings.clone(),
-                };
-                let trial_started = Instant::now();
-                let output: TrialOutput = run_trial(&spec, planner.as_mut(), &mut skills);
-                let path = journals.join(format!("{}-{}.jsonl", task.id, trial + 1));
-                write_atomic(&path, &journal_bytes(&output.journal))?;
-                let report = TrialReport {
-                    record: output.record,
-                    seconds: trial_started.elapsed().as_secs_f64(),
-                    physics_steps: output.physics_steps,
-                    physics_seconds: output.physics_nanos as f64 * 1e-9,
-                };
-                tracing::info!(task = %task.id, trial = trial + 1, seconds = report.seconds, "trial finished");
+        let mut slots: Vec<Option<TrialReport>> = vec![None; specs.len()];
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let (sender, receiver) = std::sync::mpsc::channel::<(usize, TrialReport)>();
+        let outcome = std::thread::scope(|scope| -> Result<(), ExperimentError> {
+            let mut handles = Vec::new();
+            for (mut planner, mut skills) in sets {
+                let sender = sender.clone();
+                let (specs, next, journals) = (&specs, &next, &journals);
+                handles.push(scope.spawn(move || -> Result<(), ExperimentError> {
+                    loop {
+                        let index = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(spec) = specs.get(index) else {
+                            return Ok(());
+                        };
+                        let trial_started = Instant::now();
+                        let output: TrialOutput = run_trial(spec, planner.as_mut(), &mut skills);
+                        let path =
+                            journals.join(format!("{}-{}.jsonl", spec.task.id, spec.trial + 1));
+                        write_atomic(&path, &journal_bytes(&output.journal))?;
+                        let report = TrialReport {
+                            record: output.record,
+                            seconds: trial_started.elapsed().as_secs_f64(),
+                            physics_steps: output.physics_steps,
+                            physics_seconds: output.physics_nanos as f64 * 1e-9,
+                        };
+                        tracing::info!(task = %spec.task.id, trial = spec.trial + 1, seconds = report.seconds, "trial finished");
+                        if sender.send((index, report)).is_err() {
+                            return Ok(());
+                        }
+                    }
+                }));
+            }
+            drop(sender);
+            for (index, report) in receiver {
+                bar.set_message(format!(
+                    "{} #{}",
+                    report.record.task_id,
+                    report.record.trial + 1
+                ));
                 on_trial(&report, &bar);
                 bar.inc(1);
-                reports.push(report);
+                if let Some(slot) = slots.get_mut(index) {
+                    *slot = Some(report);
+                }
             }
-        }
+            for handle in handles {
+                match handle.join() {
+                    Ok(result) => result?,
+                    Err(_) => {
+                        return Err(ExperimentError::Worker(
+                            "a trial worker panicked outside any plugin call".to_string(),
+                        ));
+                    }
+                }
+            }
+            Ok(())
+        });
+        outcome?;
+        let reports: Vec<TrialReport> = slots.into_iter().flatten().collect();
         bar.finish_and_clear();
         let records: Vec<TrialRecord> = reports.iter().map(|r| r.record.clone()).collect();
         let metrics = score(&records);

@@ -118,7 +118,11 @@ pub fn load(path: &Path, name: Option<&str>) -> Result<PluginSpec, SourceError> 
         }
         _ => {}
     }
-    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    // A bare file name has an empty parent: the current directory.
+    let base = path
+        .parent()
+        .filter(|dir| !dir.as_os_str().is_empty())
+        .unwrap_or_else(|| Path::new("."));
     let entry_name = name.unwrap_or(file.name.get_ref());
     let mut spec = resolve_plugin(&source, entry_name, &file.load, "load", base, false)?;
     spec.manifest = Some(Manifest {

@@ -5,7 +5,7 @@ proportional command: turn in place while the heading error is large, drive forw
 facing it. It reports ``done`` within ``REACHED`` m of the target's position and ``failed`` once
 the attempt's ``budget_ticks`` are used up. The host clamps commands and judges success itself.
 
-Run: ``python3 wait_skill.py [--framing lines|length]`` (homie starts it for you).
+Run: ``python3 go_to_skill.py [--framing lines|length]`` (homie starts it for you).
 """
 
 import math
