@@ -209,7 +209,8 @@ class ProtocolTest(PluginTest):
                 self.assertEqual(plugin.result("hello", HELLO), {
                     "protocol": "homie-plugin", "version": "0.1.0", "features": [], "kind": "planner",
                     "info": {"name": "py-keypath", "version": "0.1.0",
-                             "api_version": {"major": 0, "minor": 1}, "privileged": True}})
+                             "api_version": dict(homie_plugin.API_VERSION), "privileged": True,
+                             "goal_informed": False}})
                 self.assertEqual(plugin.close(), 0)
 
     def test_skill_hello(self):
@@ -217,7 +218,7 @@ class ProtocolTest(PluginTest):
         hello = plugin.result("hello", HELLO)
         self.assertEqual(hello["kind"], "skill")
         self.assertEqual(hello["info"], {"name": "py-go-to", "version": "0.1.0",
-                                         "api_version": {"major": 0, "minor": 1}, "actions": ["Go to"]})
+                                         "api_version": {"major": 0, "minor": 2}, "actions": ["Go to"]})
         self.assertEqual(plugin.close(), 0)
 
     def test_exceptions_become_errors_and_serving_goes_on(self):
@@ -405,7 +406,7 @@ class FixtureTest(PluginTest):
     def test_wrong_version_and_api(self):
         hello = self.fixture("wrong_version_planner.py").result("hello", HELLO)
         self.assertEqual(hello["version"], "9.0.0")
-        self.assertEqual(hello["info"]["api_version"], {"major": 0, "minor": 1})
+        self.assertEqual(hello["info"]["api_version"], {"major": 0, "minor": 2})
         hello = self.fixture("wrong_api_planner.py", "length").result("hello", HELLO)
         self.assertEqual(hello["version"], "0.1.0")
         self.assertEqual(hello["info"]["api_version"], {"major": 99, "minor": 0})
