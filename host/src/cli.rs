@@ -47,6 +47,20 @@ pub enum Command {
         #[arg(long, default_value_t = 20.0)]
         p99_ms: f64,
     },
+    /// Measure an experiment's speed: run it `--repeat` times (journals go to a temporary
+    /// directory) and report the median wall time, trials per second and physics steps per
+    /// second.
+    Bench {
+        /// The experiment configuration.
+        #[arg(default_value = "config.toml")]
+        config: PathBuf,
+        /// Runs to take the median of.
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        /// Trials at once (default: the configuration's `workers`).
+        #[arg(long)]
+        workers: Option<u32>,
+    },
     /// Check scenes, task files, suite declarations and configurations: names resolve, keypaths
     /// and expert paths are executable and reach the goals, counts match the suite. Exits with
     /// status 1 when a problem is found.
@@ -116,6 +130,45 @@ pub enum EmmoeCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+fn bench(config: &std::path::Path, repeat: u32, workers: Option<u32>) -> Result<String, CliError> {
+    let mut experiment = Experiment::load(config)?;
+    if let Some(workers) = workers {
+        experiment.config.file.experiment.workers = workers;
+    }
+    let mut runs = Vec::new();
+    for run in 0..repeat.max(1) {
+        let directory =
+            std::env::temp_dir().join(format!("homie-bench-{}-{run}", std::process::id()));
+        let summary = experiment.run(&directory, false, |_, _| {});
+        let _ = std::fs::remove_dir_all(&directory);
+        let summary = summary?;
+        let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
+        let physics: f64 = summary.trials.iter().map(|t| t.physics_seconds).sum();
+        let busy: f64 = summary.trials.iter().map(|t| t.seconds).sum();
+        runs.push((
+            summary.seconds,
+            summary.trials.len(),
+            steps,
+            physics / busy.max(1e-9),
+        ));
+    }
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (seconds, trials, steps, physics_share) = runs[runs.len() / 2];
+    let seconds_max = runs.last().map_or(seconds, |r| r.0);
+    Ok(format!(
+        "{trials} trials on {} workers, {} runs\n\
+         wall time      median {seconds:.2} s (min {:.2} s, max {seconds_max:.2} s)\n\
+         trials/s       {:.1}\n\
+         physics steps  {steps} ({:.0} steps/s; physics stepping {:.0} % of trial time)\n",
+        experiment.workers().min(trials.max(1)),
+        runs.len(),
+        runs[0].0,
+        trials as f64 / seconds.max(1e-9),
+        steps as f64 / seconds.max(1e-9),
+        physics_share * 100.0
+    ))
 }
 
 fn validate(
@@ -290,10 +343,15 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
         "api",
         "actions",
     )];
-    let planners: Vec<Box<dyn Planner>> = vec![
-        Box::new(homie_planners::OraclePlanner::new()),
-        Box::new(homie_planners::ScriptedPlanner::new(Vec::new())),
-    ];
+    // Every registered planner; `scripted` needs a script to be built, so an empty one stands in.
+    let planners = homie_planners::builtin_planner_names()
+        .iter()
+        .filter_map(|name| match *name {
+            "scripted" => {
+                Some(Box::new(homie_planners::ScriptedPlanner::new(Vec::new())) as Box<dyn Planner>)
+            }
+            _ => homie_planners::builtin_planner(name, &homie_planners::PlannerOptions::new()).ok(),
+        });
     for planner in planners {
         let info = planner.info();
         let name = info.name.to_lowercase();
@@ -444,6 +502,11 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             ))
         }
         Command::Emmoe { command } => emmoe(command),
+        Command::Bench {
+            config,
+            repeat,
+            workers,
+        } => bench(&config, repeat, workers),
         Command::Validate {
             paths,
             solve,

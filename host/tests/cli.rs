@@ -144,7 +144,9 @@ fn plugins_list_shows_builtins_and_configured_process_plugins() {
         "{stdout}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    for expected in ["oracle", "navigate", "Go to", "py ", "process", "planner"] {
+    for expected in [
+        "oracle", "scripted", "symbolic", "navigate", "Go to", "py ", "process", "planner",
+    ] {
         assert!(stdout.contains(expected), "{expected} missing:\n{stdout}");
     }
 }
@@ -417,6 +419,28 @@ fn validate_checks_files_and_exits_1_on_a_problem() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("suite.toml:4: field `suite.tasks_total`"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn bench_reports_wall_time_trials_and_physics_rates() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"b\"\ntasks = [\"{}\"]\ntrials = 1\nonly = [\"t001\"]\n\n[planner]\nname = \"oracle\"\n",
+            repo().join("scenes/tasks").display()
+        ),
+    );
+    let out = homie(&["bench", &config, "--repeat", "2", "--workers", "1"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("1 trials on 1 workers, 2 runs")
+            && stdout.contains("trials/s")
+            && stdout.contains("steps/s"),
         "{stdout}"
     );
 }

@@ -7,11 +7,14 @@
 //!   annotated keypath; an upper bound for what the skills allow.
 //! - [`scripted::ScriptedPlanner`] (`scripted`): replays fixed answers from a file; for tests
 //!   and for reproducing a recorded run.
+//! - [`symbolic::SymbolicPlanner`] (`symbolic`): a goal-informed classical planner that finds
+//!   things by exploring and plans from the goal conditions; the strong non-LLM baseline.
 //!
-//! [`builtin_planner`] builds either by name from string options.
+//! [`builtin_planner`] builds any of them by name from string options.
 
 pub mod oracle;
 pub mod scripted;
+pub mod symbolic;
 
 use homie_plugin_api::Planner;
 use std::collections::BTreeMap;
@@ -19,9 +22,10 @@ use std::path::PathBuf;
 
 pub use oracle::OraclePlanner;
 pub use scripted::{ScriptError, ScriptedPlanner};
+pub use symbolic::SymbolicPlanner;
 
 /// Names accepted by [`builtin_planner`].
-const NAMES: &[&str] = &["oracle", "scripted"];
+const NAMES: &[&str] = &["oracle", "scripted", "symbolic"];
 
 /// The names of the built-in planners, in the order they are documented.
 pub fn builtin_planner_names() -> &'static [&'static str] {
@@ -137,6 +141,7 @@ fn check_options(
 ///
 /// - `oracle` takes no options.
 /// - `scripted` needs `script`, the path of a script file (format: [`scripted`]).
+/// - `symbolic` takes no options.
 ///
 /// Unknown options are rejected so that typos do not go unnoticed.
 pub fn builtin_planner(
@@ -155,6 +160,10 @@ pub fn builtin_planner(
                 option: "script",
             })?;
             Ok(Box::new(ScriptedPlanner::from_file(PathBuf::from(path))?))
+        }
+        "symbolic" => {
+            check_options("symbolic", options, &[])?;
+            Ok(Box::new(SymbolicPlanner::new()))
         }
         _ => Err(RegistryError::UnknownPlanner {
             name: name.to_string(),
@@ -175,8 +184,17 @@ mod tests {
     }
 
     #[test]
+    fn registry_builds_the_symbolic_planner() {
+        let planner = builtin_planner("Symbolic", &PlannerOptions::new()).expect("symbolic");
+        let info = planner.info();
+        assert_eq!(info.name, "symbolic");
+        assert!(!info.privileged);
+        assert!(info.goal_informed);
+    }
+
+    #[test]
     fn registry_lists_its_names() {
-        assert_eq!(builtin_planner_names(), &["oracle", "scripted"]);
+        assert_eq!(builtin_planner_names(), &["oracle", "scripted", "symbolic"]);
         for name in builtin_planner_names() {
             let err = builtin_planner(name, &PlannerOptions::new().with("bogus", "1"));
             assert!(
@@ -192,7 +210,7 @@ mod tests {
         assert!(matches!(err, Some(RegistryError::UnknownPlanner { .. })));
         assert_eq!(
             err.map(|e| e.to_string()).as_deref(),
-            Some("unknown planner `gpt` (built-in planners: oracle, scripted)")
+            Some("unknown planner `gpt` (built-in planners: oracle, scripted, symbolic)")
         );
         let err = builtin_planner("scripted", &PlannerOptions::new()).err();
         assert!(matches!(

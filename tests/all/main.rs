@@ -7,6 +7,7 @@ mod faults;
 mod native;
 mod process;
 mod skills;
+mod symbolic;
 mod wasm;
 
 /// Builds the WebAssembly guest components (shared with homie-wasm's own tests).

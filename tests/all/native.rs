@@ -4,9 +4,8 @@
 
 use homie::experiment::{Experiment, ExperimentError, RunSummary};
 use homie::plugins::{Role, file_sha256};
-use homie_metrics::TrialScore;
 use homie_plugin_api::Action;
-use homie_tests::{experiment_config, run_experiment};
+use homie_tests::{assert_all_succeed, experiment_config, run_experiment};
 use std::path::Path;
 
 const PICK: &str = env!("HOMIE_NATIVE_PICK");
@@ -40,19 +39,6 @@ fn load_error(experiment: &Experiment, dir: &Path) -> String {
     }
 }
 
-fn assert_all_succeed(summary: &RunSummary) {
-    assert_eq!(summary.trials.len(), 2);
-    for trial in &summary.trials {
-        assert!(
-            TrialScore::of(&trial.record).success,
-            "{} failed: {:?}",
-            trial.record.task_id,
-            trial.record
-        );
-    }
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
-}
-
 #[test]
 fn the_native_pick_scores_like_the_builtin() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -63,6 +49,7 @@ fn the_native_pick_scores_like_the_builtin() {
     );
     let experiment = experiment(dir.path(), "oracle", &["t001", "t003"], &extra).expect("loads");
     let summary = run(&experiment, dir.path());
+    assert_eq!(summary.trials.len(), 2);
     assert_all_succeed(&summary);
     let picks = summary
         .trials
@@ -84,6 +71,7 @@ fn the_native_keypath_planner_scores_like_the_oracle() {
     )
     .expect("loads");
     let summary = run(&experiment, dir.path());
+    assert_eq!(summary.trials.len(), 2);
     assert_all_succeed(&summary);
     let manifest = std::fs::read_to_string(dir.path().join("run/manifest.json")).expect("manifest");
     assert!(manifest.contains("nkeypath"), "{manifest}");

@@ -2,8 +2,7 @@
 //! fault fixture contained (crash, hang, garbage, wrong versions).
 
 use homie::experiment::{Experiment, ExperimentError, RunSummary};
-use homie_metrics::TrialScore;
-use homie_tests::{experiment_config, root, run_experiment};
+use homie_tests::{assert_all_succeed, experiment_config, root, run_experiment};
 use std::path::Path;
 
 fn experiment(
@@ -43,16 +42,7 @@ fn a_python_keypath_planner_scores_like_the_oracle() {
         &plugin("py", &script, ""),
     )
     .expect("loads");
-    let summary = run(&experiment, dir.path());
-    for trial in &summary.trials {
-        assert!(
-            TrialScore::of(&trial.record).success,
-            "{} failed: {:?}",
-            trial.record.task_id,
-            trial.record
-        );
-    }
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+    assert_all_succeed(&run(&experiment, dir.path()));
 }
 
 #[test]

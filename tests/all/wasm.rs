@@ -5,10 +5,9 @@
 
 use crate::wasm_guests::guests;
 use homie::conformance::{Budgets, check, load_subject};
-use homie::experiment::{Experiment, ExperimentError, RunSummary};
-use homie_metrics::TrialScore;
+use homie::experiment::{Experiment, ExperimentError};
 use homie_plugin_api::Action;
-use homie_tests::{experiment_config, run_experiment};
+use homie_tests::{assert_all_succeed, experiment_config, run_experiment};
 use std::path::Path;
 
 fn experiment(
@@ -30,18 +29,6 @@ fn plugin(name: &str, path: &Path, options: &str) -> String {
 
 fn journal(dir: &Path, task: &str) -> String {
     std::fs::read_to_string(dir.join(format!("run/journals/{task}-1.jsonl"))).expect("journal")
-}
-
-fn assert_all_succeed(summary: &RunSummary) {
-    for trial in &summary.trials {
-        assert!(
-            TrialScore::of(&trial.record).success,
-            "{} failed: {:?}",
-            trial.record.task_id,
-            trial.record
-        );
-    }
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
 }
 
 #[test]
@@ -130,8 +117,13 @@ fn wasm_plugins_pass_conformance_directly_and_through_a_manifest() {
     let dir = tempfile::tempdir().expect("tempdir");
     let extra = plugin("wpick", &guests().pick, "");
     let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
+    // This test binary runs whole suites on other threads at the same time, so the process's
+    // resident memory and the wall-clock latency say nothing about the plugin here: those two
+    // budgets are opened wide (the CLI test checks them on a quiet process).
     let budgets = Budgets {
         episodes: 5,
+        p99_ms: 1000.0,
+        memory_growth_kib: 1 << 30,
         ..Budgets::default()
     };
     let mut subject = load_subject("wpick", Some(&experiment.config)).expect("loads");

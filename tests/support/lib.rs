@@ -195,3 +195,16 @@ pub fn run_experiment(
         .run(&dir.join("run"), false, |_, _| {})
         .expect("run completes")
 }
+
+/// Asserts that every trial of a run succeeded (naming the first that did not) and SR is 1.
+pub fn assert_all_succeed(summary: &homie::experiment::RunSummary) {
+    for trial in &summary.trials {
+        assert!(
+            homie_metrics::TrialScore::of(&trial.record).success,
+            "{} failed: {:?}",
+            trial.record.task_id,
+            trial.record
+        );
+    }
+    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+}
