@@ -41,7 +41,7 @@ fn a_bad_scene_reference_exits_with_status_2() {
     write(
         dir.path(),
         "scene.toml",
-        &scene.replace("on = \"sofa\"", "on = \"bed\""),
+        &scene.replace("on = \"sofa\"", "on = \"hammock\""),
     );
     write(
         dir.path(),
@@ -57,7 +57,9 @@ fn a_bad_scene_reference_exits_with_status_2() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("scene.toml:") && stderr.contains("object.on") && stderr.contains("`bed`"),
+        stderr.contains("scene.toml:")
+            && stderr.contains("object.on")
+            && stderr.contains("`hammock`"),
         "{stderr}"
     );
 }

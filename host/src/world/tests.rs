@@ -58,17 +58,17 @@ fn objects_settle_on_their_surfaces() {
 
 #[test]
 fn the_base_slides_along_walls_and_never_passes_through() {
-    // Drive east into the outer wall at x = 10 (inner face at 9.95).
-    let mut world = world_at([8.5, 1.0, 0.0]);
+    // Drive east across the bedroom into the outer wall at x = 14 (inner face at 13.95).
+    let mut world = world_at([12.5, 4.2, 0.0]);
     drive(&mut world, 1.0, 0.0, 120);
     let x = world.robot().pose[0];
-    assert!(x <= 9.95 - 0.3 + 0.02, "base entered the wall: x = {x}");
-    assert!(x > 9.5, "base stopped early: x = {x}");
-    // Diagonally into the wall: it slides along it.
-    let mut world = world_at([8.5, 1.0, 0.5]);
+    assert!(x <= 13.95 - 0.3 + 0.02, "base entered the wall: x = {x}");
+    assert!(x > 13.5, "base stopped early: x = {x}");
+    // Diagonally into the wall: it slides along it (north, towards the wardrobe).
+    let mut world = world_at([12.5, 3.3, 0.5]);
     drive(&mut world, 1.0, 0.0, 120);
     let [x, y, _] = world.robot().pose;
-    assert!(x <= 9.95 - 0.3 + 0.02 && y > 2.5, "no slide: {x}, {y}");
+    assert!(x <= 13.95 - 0.3 + 0.02 && y > 4.0, "no slide: {x}, {y}");
 }
 
 #[test]
