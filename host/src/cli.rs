@@ -343,9 +343,11 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
         "api",
         "actions",
     )];
-    // Every registered planner; `scripted` needs a script to be built, so an empty one stands in.
+    // Every built-in planner; `scripted` and `replay` need an option to be built, so an empty
+    // one stands in.
     let planners = homie_planners::builtin_planner_names()
         .iter()
+        .chain(std::iter::once(&crate::plugins::replay::NAME))
         .filter_map(|name| match *name {
             "scripted" => {
                 Some(Box::new(homie_planners::ScriptedPlanner::new(Vec::new())) as Box<dyn Planner>)

@@ -6,6 +6,7 @@ mod experiment;
 mod faults;
 mod native;
 mod process;
+mod replay;
 mod skills;
 mod symbolic;
 mod wasm;

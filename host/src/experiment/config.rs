@@ -101,7 +101,7 @@ fn default_output() -> String {
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlannerSection {
-    /// Built-in planner name (`oracle`, `scripted`).
+    /// Built-in planner (`oracle`, `symbolic`, `scripted`, `replay`) or a `[plugins.*]` entry.
     pub name: Spanned<String>,
     /// Options passed to the planner (paths are resolved against the config file).
     #[serde(default)]
@@ -335,7 +335,7 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
         let spec = resolve_plugin(&source, name, entry, &field, base_dir, true)?;
         plugins.insert(name.clone(), spec);
     }
-    let builtin = homie_planners::builtin_planner_names();
+    let builtin = crate::plugins::builtin_planner_names();
     let name = file.planner.name.get_ref();
     if !builtin.iter().any(|b| b.eq_ignore_ascii_case(name)) && !file.plugins.contains_key(name) {
         return Err(source.error(
@@ -559,7 +559,7 @@ impl Config {
         let base = self.path.parent().unwrap_or_else(|| Path::new("."));
         let mut options = homie_planners::PlannerOptions::new();
         for (key, value) in &self.file.planner.options {
-            let value = if key == "script" {
+            let value = if key == "script" || key == "run" {
                 base.join(value).display().to_string()
             } else {
                 value.clone()

@@ -8,6 +8,7 @@
 pub mod manifest;
 pub mod native;
 pub mod process;
+pub mod replay;
 pub mod spec;
 
 pub use spec::{Description, Plugin, PluginSpec, Role, Transport};
@@ -223,11 +224,32 @@ impl SkillSet {
     }
 }
 
+/// The names of the built-in planners: those of `homie-planners` and the host's `replay`
+/// (which reads the host's own journals).
+pub fn builtin_planner_names() -> Vec<&'static str> {
+    let mut names = homie_planners::builtin_planner_names().to_vec();
+    names.push(replay::NAME);
+    names
+}
+
 /// Builds a built-in planner by name.
 pub fn builtin_planner(
     name: &str,
     options: &homie_planners::PlannerOptions,
 ) -> Result<Box<dyn Planner>, PluginError> {
+    if name.trim().eq_ignore_ascii_case(replay::NAME) {
+        let run = options.get("run").ok_or_else(|| {
+            PluginError::Planner(
+                "planner `replay` needs the option `run` (an earlier run directory)".to_string(),
+            )
+        })?;
+        if let Some((key, _)) = options.iter().find(|(key, _)| *key != "run") {
+            return Err(PluginError::Planner(format!(
+                "planner `replay` does not take the option `{key}` (it takes: run)"
+            )));
+        }
+        return Ok(Box::new(replay::ReplayPlanner::new(run)));
+    }
     homie_planners::builtin_planner(name, options).map_err(|e| PluginError::Planner(e.to_string()))
 }
 
