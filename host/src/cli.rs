@@ -47,6 +47,19 @@ pub enum Command {
         #[arg(long, default_value_t = 20.0)]
         p99_ms: f64,
     },
+    /// Play a task yourself: you are the planner. Each round shows what the robot observes, the
+    /// feedback and the inventory, and reads one subtask typed at the prompt (`[Pick, apple]`);
+    /// the skills execute it. Prompts go to standard error; the trial's result to standard output.
+    Play {
+        /// The task id (default: the configuration's first task).
+        task: Option<String>,
+        /// The configuration whose tasks, skills and limits to use.
+        #[arg(long, default_value = "config.toml")]
+        config: PathBuf,
+        /// Run directory (default: `<experiment.output>/play`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Measure an experiment's speed: run it `--repeat` times (journals go to a temporary
     /// directory) and report the median wall time, trials per second and physics steps per
     /// second.
@@ -130,6 +143,46 @@ pub enum EmmoeCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+fn play(
+    task: Option<String>,
+    config: &std::path::Path,
+    out: Option<PathBuf>,
+) -> Result<String, CliError> {
+    let mut experiment = Experiment::load(config)?;
+    let chosen = match &task {
+        Some(id) => experiment
+            .tasks
+            .iter()
+            .find(|t| &t.id == id)
+            .cloned()
+            .ok_or_else(|| {
+                CliError::Input(format!(
+                    "no task `{id}` in the tasks of {}",
+                    config.display()
+                ))
+            })?,
+        None => experiment
+            .tasks
+            .first()
+            .cloned()
+            .ok_or_else(|| CliError::Input("the configuration has no tasks".to_string()))?,
+    };
+    experiment.tasks = vec![chosen];
+    let file = &mut experiment.config.file;
+    file.planner.name = toml::Spanned::new(0..0, crate::plugins::interactive::NAME.to_string());
+    file.planner.options.clear();
+    file.experiment.trials = toml::Spanned::new(0..0, 1);
+    file.experiment.workers = 1;
+    let directory = out.unwrap_or_else(|| experiment.config.output.join("play"));
+    let summary = experiment.run(&directory, false, |_, _| {})?;
+    let lines: Vec<String> = summary.trials.iter().map(trial_line).collect();
+    Ok(format!(
+        "\n{}\nrun directory: {}\n",
+        lines.join("\n"),
+        summary.directory.display()
+    ))
 }
 
 fn bench(config: &std::path::Path, repeat: u32, workers: Option<u32>) -> Result<String, CliError> {
@@ -347,7 +400,10 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
     // one stands in.
     let planners = homie_planners::builtin_planner_names()
         .iter()
-        .chain(std::iter::once(&crate::plugins::replay::NAME))
+        .chain([
+            &crate::plugins::replay::NAME,
+            &crate::plugins::interactive::NAME,
+        ])
         .filter_map(|name| match *name {
             "scripted" => {
                 Some(Box::new(homie_planners::ScriptedPlanner::new(Vec::new())) as Box<dyn Planner>)
@@ -504,6 +560,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             ))
         }
         Command::Emmoe { command } => emmoe(command),
+        Command::Play { task, config, out } => play(task, &config, out),
         Command::Bench {
             config,
             repeat,

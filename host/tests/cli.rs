@@ -446,3 +446,56 @@ fn bench_reports_wall_time_trials_and_physics_rates() {
         "{stdout}"
     );
 }
+
+#[test]
+fn play_works_through_a_task_typed_at_the_prompt() {
+    use std::io::Write;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"p\"\ntasks = [\"{}\"]\noutput = \"{}\"\n\n[planner]\nname = \"oracle\"\n",
+            repo().join("scenes/tasks").display(),
+            dir.path().join("runs").display()
+        ),
+    );
+    let mut child = Command::new(env!("CARGO_BIN_EXE_homie"))
+        .args(["play", "t001", "--config", &config])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("homie play starts");
+    child
+        .stdin
+        .take()
+        .expect("stdin")
+        .write_all(
+            b"[Go to, apple]\nPik, apple\n\nPick, apple\n[Go to, coffee_table]\n\
+              [Put, apple, coffee_table]\n[End]\n",
+        )
+        .expect("type");
+    let out = child.wait_with_output().expect("homie play ends");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}{stderr}");
+    // The person sees the task, each round's observation and the feedback on a mistake.
+    assert!(
+        stderr.contains("Bring the apple to the coffee table."),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("-- round 2") && stderr.contains("Observation:"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("pik is not in the action list!"),
+        "{stderr}"
+    );
+    assert!(
+        stdout.contains("t001") && stdout.contains("success") && stdout.contains("goal met"),
+        "{stdout}"
+    );
+    assert!(dir.path().join("runs/play/journals/t001-1.jsonl").is_file());
+}

@@ -5,6 +5,7 @@
 //! transports for plugins from outside, which [`spec::PluginSpec`] opens uniformly and
 //! [`manifest`] describes.
 
+pub mod interactive;
 pub mod manifest;
 pub mod native;
 pub mod process;
@@ -224,11 +225,11 @@ impl SkillSet {
     }
 }
 
-/// The names of the built-in planners: those of `homie-planners` and the host's `replay`
-/// (which reads the host's own journals).
+/// The names of the built-in planners: those of `homie-planners`, the host's `replay` (which
+/// reads the host's own journals) and `interactive` (a person at the terminal).
 pub fn builtin_planner_names() -> Vec<&'static str> {
     let mut names = homie_planners::builtin_planner_names().to_vec();
-    names.push(replay::NAME);
+    names.extend([replay::NAME, interactive::NAME]);
     names
 }
 
@@ -237,6 +238,14 @@ pub fn builtin_planner(
     name: &str,
     options: &homie_planners::PlannerOptions,
 ) -> Result<Box<dyn Planner>, PluginError> {
+    if name.trim().eq_ignore_ascii_case(interactive::NAME) {
+        if let Some((key, _)) = options.iter().next() {
+            return Err(PluginError::Planner(format!(
+                "planner `interactive` takes no options (found `{key}`)"
+            )));
+        }
+        return Ok(Box::new(interactive::InteractivePlanner::stdio()));
+    }
     if name.trim().eq_ignore_ascii_case(replay::NAME) {
         let run = options.get("run").ok_or_else(|| {
             PluginError::Planner(
