@@ -251,6 +251,46 @@ mod tests {
         assert!(report.passed, "{}", report.table());
     }
 
+    /// Declares Pick but refuses every step.
+    struct Refuser;
+
+    impl homie_plugin_api::Skill for Refuser {
+        fn info(&self) -> homie_plugin_api::SkillInfo {
+            homie_plugin_api::SkillInfo {
+                name: "refuser".into(),
+                version: "0.1.0".into(),
+                api_version: homie_plugin_api::API_VERSION,
+                actions: vec![homie_plugin_api::Action::Pick],
+            }
+        }
+        fn begin(
+            &mut self,
+            _request: &homie_plugin_api::SkillRequest,
+        ) -> Result<(), homie_plugin_api::PluginError> {
+            Ok(())
+        }
+        fn step(
+            &mut self,
+            _observation: &homie_plugin_api::SkillObservation,
+        ) -> Result<homie_plugin_api::SkillCommand, homie_plugin_api::PluginError> {
+            Err(homie_plugin_api::PluginError::Internal("no".into()))
+        }
+        fn end(&mut self) {}
+    }
+
+    #[test]
+    fn a_skill_that_errors_on_valid_input_fails_the_episodes_check() {
+        let mut subject = Subject::Skill(Box::new(Refuser));
+        let report = check(&mut subject, &shared_process_budgets());
+        assert!(!report.passed);
+        let episodes = report
+            .checks
+            .iter()
+            .find(|c| c.name.contains("episodes"))
+            .expect("an episodes check");
+        assert_eq!(episodes.verdict, Verdict::Fail, "{}", report.table());
+    }
+
     #[test]
     fn unknown_names_are_explained() {
         let error = load_subject("teleporter", None).err().unwrap_or_default();

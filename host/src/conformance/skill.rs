@@ -372,18 +372,26 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
                 crashed.join("; ")
             },
         ));
+        // A fault: a panic, or an error answered to the valid request or observations (a
+        // `failed` status is an answer, not a fault).
         let run_episode = |skill: &mut dyn Skill| {
             guarded(|| {
-                let _ = skill.begin(&request);
+                let mut answered = skill.begin(&request).is_ok();
                 for tick in 0..30 {
+                    if !answered {
+                        break;
+                    }
                     let mut o = observation.clone();
                     o.tick = tick;
-                    let _ = skill.step(&o);
+                    answered = skill.step(&o).is_ok();
                 }
                 skill.end();
+                answered
             })
         };
-        let (check, growth, _) = episodes(budgets, || run_episode(skill).is_ok());
+        let (check, growth, _) = episodes(budgets, || {
+            run_episode(skill).is_ok_and(|answered| answered)
+        });
         memory = growth;
         checks.push(check);
     }
