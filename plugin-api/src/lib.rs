@@ -61,8 +61,8 @@ impl std::fmt::Display for ApiVersion {
 }
 
 /// The version of the contract defined by this crate. 0.2 added goal-informed planners
-/// ([`PlannerInfo::goal_informed`], [`TrialStart::goals`]) and the floor plan
-/// ([`TrialStart::rooms`]).
+/// ([`PlannerInfo::goal_informed`], [`TrialStart::goals`]), the floor plan
+/// ([`TrialStart::rooms`]) and whether a container surface is closed ([`Surface::closed`]).
 pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 2 };
 
 /// Rate at which skills are stepped, in Hz.

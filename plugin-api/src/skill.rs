@@ -80,6 +80,10 @@ pub struct Surface {
     pub half_size: [f64; 2],
     /// Whether the surface is inside a container (the robot must reach in).
     pub inside: bool,
+    /// Whether that container is closed now (not open past its open threshold), so it must be
+    /// opened before anything on this surface can be reached. Added in API 0.2.
+    #[serde(default)]
+    pub closed: bool,
     /// Free height above the plane, m.
     pub clearance: f64,
     /// Footprints of objects already on it: `[x, y, radius]` in the world frame.

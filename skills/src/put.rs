@@ -771,6 +771,7 @@ mod tests {
             yaw: 0.0,
             half_size: [0.22, 0.22],
             inside: true,
+            closed: false,
             clearance: 1.0,
             occupied,
         }

@@ -658,6 +658,12 @@ impl Sim {
             yaw: s.yaw,
             half_size: s.half_size,
             inside: s.inside,
+            closed: s.inside
+                && self
+                    .joints
+                    .iter()
+                    .find(|j| j.id == s.owner || Some(j.id) == s.moves_with)
+                    .is_some_and(|j| j.position < j.open_threshold),
             clearance: s.clearance,
             occupied,
         }

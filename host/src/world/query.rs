@@ -88,6 +88,7 @@ impl World {
                     yaw: yaw_of(frame.rotation),
                     half_size: s.half,
                     inside: s.inside,
+                    closed: s.inside && self.is_open(id) == Some(false),
                     clearance: s.clearance,
                     occupied,
                 })

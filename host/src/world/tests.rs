@@ -223,3 +223,14 @@ fn same_commands_give_identical_states() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn a_target_inside_a_closed_container_says_so() {
+    let world = world_at([2.0, 2.0, 0.0]);
+    let milk = world.target_info(id(&world, "milk"));
+    let shelf = milk.support.expect("the milk rests on a fridge shelf");
+    assert!(shelf.inside && shelf.closed, "{shelf:?}");
+    let apple = world.target_info(id(&world, "apple"));
+    let top = apple.support.expect("the apple rests on the counter");
+    assert!(!top.inside && !top.closed, "{top:?}");
+}
