@@ -330,25 +330,13 @@ fn build_wasm(
     out: Option<PathBuf>,
     target_dir: Option<PathBuf>,
 ) -> Result<String, CliError> {
-    let module = homie_wasm::guest::build(crate_dir, &[], target_dir.as_deref())
-        .map_err(|e| CliError::Run(e.to_string()))?;
-    let out = out.unwrap_or_else(|| {
-        let stem = module
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "plugin".to_string());
-        PathBuf::from(format!("{stem}.wasm"))
-    });
-    let bytes = std::fs::read(&module)
-        .map_err(|e| CliError::Run(format!("cannot read {}: {e}", module.display())))?;
-    let component = homie_wasm::guest::componentize(&bytes, &module)
-        .map_err(|e| CliError::Run(e.to_string()))?;
-    std::fs::write(&out, &component)
-        .map_err(|e| CliError::Run(format!("cannot write {}: {e}", out.display())))?;
+    let out =
+        homie_wasm::guest::build_component(crate_dir, &[], target_dir.as_deref(), out.as_deref())
+            .map_err(|e| CliError::Run(e.to_string()))?;
     Ok(format!(
         "component {} ({} bytes, sha256 {})\n",
         out.display(),
-        component.len(),
+        std::fs::metadata(&out).map_or(0, |m| m.len()),
         crate::plugins::file_sha256(&out).unwrap_or_default()
     ))
 }
@@ -398,17 +386,16 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
     )];
     // Every built-in planner; `scripted` and `replay` need an option to be built, so an empty
     // one stands in.
-    let planners = homie_planners::builtin_planner_names()
-        .iter()
-        .chain([
-            &crate::plugins::replay::NAME,
-            &crate::plugins::interactive::NAME,
-        ])
-        .filter_map(|name| match *name {
+    let planners = crate::plugins::builtin_planner_names()
+        .into_iter()
+        .filter_map(|name| match name {
             "scripted" => {
                 Some(Box::new(homie_planners::ScriptedPlanner::new(Vec::new())) as Box<dyn Planner>)
             }
-            _ => homie_planners::builtin_planner(name, &homie_planners::PlannerOptions::new()).ok(),
+            crate::plugins::replay::NAME => {
+                Some(Box::new(crate::plugins::replay::ReplayPlanner::new("")) as Box<dyn Planner>)
+            }
+            _ => crate::plugins::builtin_planner(name, &homie_planners::PlannerOptions::new()).ok(),
         });
     for planner in planners {
         let info = planner.info();

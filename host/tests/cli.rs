@@ -147,7 +147,16 @@ fn plugins_list_shows_builtins_and_configured_process_plugins() {
         String::from_utf8_lossy(&out.stderr)
     );
     for expected in [
-        "oracle", "scripted", "symbolic", "navigate", "Go to", "py ", "process", "planner",
+        "oracle",
+        "scripted",
+        "symbolic",
+        "replay",
+        "interactive",
+        "navigate",
+        "Go to",
+        "py ",
+        "process",
+        "planner",
     ] {
         assert!(stdout.contains(expected), "{expected} missing:\n{stdout}");
     }

@@ -136,36 +136,13 @@ fn load_task(
             return None;
         }
     };
-    let mut keypaths = Vec::new();
-    for i in 0..raw.paths.len() {
-        match raw.parse_path(i) {
-            Ok(path) => {
-                let nodes = raw.paths.get(i).map_or(&[][..], Vec::as_slice);
-                let canonical = path
-                    .iter()
-                    .enumerate()
-                    .map(|(j, subtask)| {
-                        let line = nodes.get(j).map_or(0, |n| n.line);
-                        canonical_subtask(subtask, dict, &BTreeSet::new(), |name, resolution| {
-                            if let Some(message) = resolution.note(name) {
-                                problems.push(Problem::new(
-                                    &file,
-                                    line,
-                                    format!("keypath[{i}][{j}]"),
-                                    message,
-                                ));
-                            }
-                        })
-                    })
-                    .collect();
-                keypaths.push(canonical);
+    let keypaths = raw.resolved(problems, "keypath not used", |subtask, report| {
+        canonical_subtask(subtask, dict, &BTreeSet::new(), |name, resolution| {
+            if let Some(message) = resolution.note(name) {
+                report(message);
             }
-            Err(problem) => problems.push(Problem {
-                message: format!("{}; keypath not used", problem.message),
-                ..problem
-            }),
-        }
-    }
+        })
+    });
     if keypaths.is_empty() {
         return None;
     }

@@ -214,34 +214,9 @@ fn import_task(
             return None;
         }
     };
-    let mut keypaths: Vec<Vec<Subtask>> = Vec::new();
-    for i in 0..raw.paths.len() {
-        match raw.parse_path(i) {
-            Ok(path) => {
-                let nodes = raw.paths.get(i).map_or(&[][..], Vec::as_slice);
-                let path = path
-                    .iter()
-                    .enumerate()
-                    .map(|(j, subtask)| {
-                        let line = nodes.get(j).map_or(0, |n| n.line);
-                        canonical(subtask, dict, |message| {
-                            problems.push(Problem::new(
-                                &keypath_file,
-                                line,
-                                format!("keypath[{i}][{j}]"),
-                                message,
-                            ));
-                        })
-                    })
-                    .collect();
-                keypaths.push(path);
-            }
-            Err(problem) => problems.push(Problem {
-                message: format!("{}; keypath not imported", problem.message),
-                ..problem
-            }),
-        }
-    }
+    let keypaths = raw.resolved(problems, "keypath not imported", |subtask, report| {
+        canonical(subtask, dict, report)
+    });
     if keypaths.is_empty() {
         problems.push(Problem::new(
             &keypath_file,

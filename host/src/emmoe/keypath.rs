@@ -93,6 +93,46 @@ pub(crate) fn read_keypaths_lenient(file: &Path, text: &str) -> Result<Keypaths,
 }
 
 impl Keypaths {
+    /// Every keypath that parses, each subtask passed through `resolve`, which reports what it
+    /// notices through the callback it is given (located here at that node); a keypath that
+    /// does not parse is reported with `; {dropped}` appended and left out.
+    pub(crate) fn resolved(
+        &self,
+        problems: &mut Vec<Problem>,
+        dropped: &str,
+        mut resolve: impl FnMut(&Subtask, &mut dyn FnMut(String)) -> Subtask,
+    ) -> Vec<Vec<Subtask>> {
+        let mut keypaths = Vec::new();
+        for i in 0..self.paths.len() {
+            match self.parse_path(i) {
+                Ok(path) => {
+                    let nodes = self.paths.get(i).map_or(&[][..], Vec::as_slice);
+                    let resolved = path
+                        .iter()
+                        .enumerate()
+                        .map(|(j, subtask)| {
+                            let line = nodes.get(j).map_or(0, |n| n.line);
+                            resolve(subtask, &mut |message| {
+                                problems.push(Problem::new(
+                                    &self.file,
+                                    line,
+                                    format!("keypath[{i}][{j}]"),
+                                    message,
+                                ));
+                            })
+                        })
+                        .collect();
+                    keypaths.push(resolved);
+                }
+                Err(problem) => problems.push(Problem {
+                    message: format!("{}; {dropped}", problem.message),
+                    ..problem
+                }),
+            }
+        }
+        keypaths
+    }
+
     /// Keypath `i` as subtasks, names as written. Every node must be bracket notation with a
     /// known action (any letter case) and the right number of arguments; `[End]` must come last
     /// and only there.

@@ -110,24 +110,34 @@ pub fn build(
     wasm_artifact(&output.stdout).ok_or_else(|| GuestError::NoArtifact(crate_dir.to_path_buf()))
 }
 
-/// Builds and componentizes the guest in `crate_dir`, writing the component to `out`.
+/// Builds and componentizes the guest in `crate_dir`, writing the component to `out` (default:
+/// `<library name>.wasm` in the current directory); returns where it was written.
 pub fn build_component(
     crate_dir: &Path,
     extra: &[&str],
     target_dir: Option<&Path>,
-    out: &Path,
+    out: Option<&Path>,
 ) -> Result<PathBuf, GuestError> {
     let module_path = build(crate_dir, extra, target_dir)?;
+    let out = out.map_or_else(
+        || {
+            let stem = module_path
+                .file_stem()
+                .map_or_else(|| "plugin".into(), |s| s.to_string_lossy());
+            PathBuf::from(format!("{stem}.wasm"))
+        },
+        Path::to_path_buf,
+    );
     let module = std::fs::read(&module_path).map_err(|source| GuestError::Io {
         path: module_path.clone(),
         source,
     })?;
     let component = componentize(&module, &module_path)?;
-    std::fs::write(out, component).map_err(|source| GuestError::Io {
-        path: out.to_path_buf(),
+    std::fs::write(&out, component).map_err(|source| GuestError::Io {
+        path: out.clone(),
         source,
     })?;
-    Ok(out.to_path_buf())
+    Ok(out)
 }
 
 /// The `.wasm` file of the last `compiler-artifact` message in cargo's JSON output.

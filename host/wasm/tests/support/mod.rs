@@ -40,55 +40,23 @@ fn build_all() -> Guests {
     let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("homie-wasm-guests");
     let target = out.join("target");
     let root = root();
-    let pick = build(
-        &root.join("skills/wasm-pick"),
-        &[],
-        &target,
-        "homie_wasm_pick",
-    );
-    let keypath = build(
-        &root.join("planners/wasm-keypath"),
-        &[],
-        &target,
-        "homie_wasm_keypath",
-    );
-    let fault = build(
-        &root.join("host/wasm/fixtures"),
-        &[],
-        &target,
-        "homie_wasm_fixtures",
-    );
-    let wrong = build(
-        &root.join("host/wasm/fixtures"),
-        &["--features", "wrong-api"],
-        &target,
-        "homie_wasm_fixtures",
-    );
+    let component = |dir: &str, extra: &[&str], name: &str| -> PathBuf {
+        homie_wasm::guest::build_component(
+            &root.join(dir),
+            extra,
+            Some(&target),
+            Some(&out.join(name)),
+        )
+        .unwrap_or_else(|e| panic!("{e}"))
+    };
     Guests {
-        pick: componentize(&pick, &out.join("pick.wasm")),
-        keypath: componentize(&keypath, &out.join("keypath.wasm")),
-        fault: componentize(&fault, &out.join("fault.wasm")),
-        wrong_api: componentize(&wrong, &out.join("wrong-api.wasm")),
+        pick: component("skills/wasm-pick", &[], "pick.wasm"),
+        keypath: component("planners/wasm-keypath", &[], "keypath.wasm"),
+        fault: component("host/wasm/fixtures", &[], "fault.wasm"),
+        wrong_api: component(
+            "host/wasm/fixtures",
+            &["--features", "wrong-api"],
+            "wrong-api.wasm",
+        ),
     }
-}
-
-/// Builds one guest crate and returns its core module's bytes.
-fn build(dir: &Path, extra: &[&str], target: &Path, artifact: &str) -> Vec<u8> {
-    let module =
-        homie_wasm::guest::build(dir, extra, Some(target)).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(
-        module.file_stem().and_then(|s| s.to_str()),
-        Some(artifact),
-        "the guest {} built {}",
-        dir.display(),
-        module.display()
-    );
-    std::fs::read(&module).expect("read the guest module")
-}
-
-/// Turns a core module with its component-type section into a component at `to`.
-fn componentize(module: &[u8], to: &Path) -> PathBuf {
-    let component = homie_wasm::guest::componentize(module, to).unwrap_or_else(|e| panic!("{e}"));
-    std::fs::write(to, component).expect("write the component");
-    to.to_path_buf()
 }
