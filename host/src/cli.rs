@@ -28,6 +28,10 @@ pub enum Command {
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Neither read nor write the `llm` planner's response cache: every ask goes to the
+        /// endpoint.
+        #[arg(long)]
+        no_cache: bool,
     },
     /// Run the conformance battery on a plugin: a built-in one, a `[plugins.*]` entry of
     /// `--config`, or a plugin's own `plugin.toml`. Exits with status 1 when a check fails.
@@ -384,8 +388,8 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
         "api",
         "actions",
     )];
-    // Every built-in planner; `scripted` and `replay` need an option to be built, so an empty
-    // one stands in.
+    // Every built-in planner; `scripted`, `replay` and `llm` need settings to be built, so
+    // placeholders stand in.
     let planners = crate::plugins::builtin_planner_names()
         .into_iter()
         .filter_map(|name| match name {
@@ -395,6 +399,12 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
             crate::plugins::replay::NAME => {
                 Some(Box::new(crate::plugins::replay::ReplayPlanner::new("")) as Box<dyn Planner>)
             }
+            homie_llm::NAME => homie_llm::LlmPlanner::new(
+                homie_llm::LlmSettings::new("http://127.0.0.1/v1", "any"),
+                None,
+            )
+            .ok()
+            .map(|planner| Box::new(planner) as Box<dyn Planner>),
             _ => crate::plugins::builtin_planner(name, &homie_planners::PlannerOptions::new()).ok(),
         });
     for planner in planners {
@@ -506,8 +516,15 @@ pub fn trial_line(report: &TrialReport) -> String {
     } else {
         "fail".to_string()
     };
+    let usage = record.usage.map_or(String::new(), |u| {
+        format!(
+            "  {} tokens  planner {:.1} s",
+            u.prompt_tokens + u.completion_tokens,
+            u.latency_ms / 1000.0
+        )
+    });
     format!(
-        "{:<10} trial {}  {:<8} TP {:.2}  rounds {:>2}  {}  {:.1} s",
+        "{:<10} trial {}  {:<8} TP {:.2}  rounds {:>2}  {}  {:.1} s{usage}",
         record.task_id,
         record.trial + 1,
         outcome,
@@ -521,8 +538,14 @@ pub fn trial_line(report: &TrialReport) -> String {
 /// Runs the command line; returns the text to print on success.
 pub fn run(cli: Cli) -> Result<String, CliError> {
     match cli.command {
-        Command::Run { config, out, quiet } => {
-            let experiment = Experiment::load(&config)?;
+        Command::Run {
+            config,
+            out,
+            quiet,
+            no_cache,
+        } => {
+            let mut experiment = Experiment::load(&config)?;
+            experiment.response_cache = !no_cache;
             let directory = out.unwrap_or_else(|| experiment.default_directory());
             let summary = experiment.run(&directory, !quiet, |report, bar| {
                 let line = trial_line(report);
@@ -534,8 +557,16 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             })?;
             let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
             let seconds = summary.seconds.max(1e-9);
+            let cache = summary.llm_cache.map_or(String::new(), |c| {
+                format!(
+                    "response cache: {} of {} asks answered from {}\n",
+                    c.hits,
+                    c.hits + c.misses,
+                    experiment.config.output.join(".llm-cache").display()
+                )
+            });
             Ok(format!(
-                "\n{}\nrun directory: {}  ({} trials in {:.1} s on {} workers: {:.1} trials/s, \
+                "\n{}\n{cache}run directory: {}  ({} trials in {:.1} s on {} workers: {:.1} trials/s, \
                  {:.0} physics steps/s)\n",
                 render_table(&summary.metrics),
                 summary.directory.display(),

@@ -12,6 +12,7 @@ pub mod ground;
 pub mod observe;
 pub mod pipeline;
 pub mod plugins;
+pub mod render;
 pub mod scene;
 pub mod source;
 pub mod task;

@@ -9,12 +9,14 @@ use crate::pipeline::execute::{Execution, ExecutionLimits, execute};
 use crate::pipeline::feedback::sentence;
 use crate::pipeline::verify::SuccessCriteria;
 use crate::plugins::{SkillSet, guarded};
+use crate::render::{Marker, Picture};
 use crate::task::Task;
 use crate::world::{World, grid};
 use homie_metrics::{AttemptRecord, ErrorCode, ErrorEvent, Step, TrialRecord};
 use homie_plugin_api::text::{ParsedResponse, parse_response, render_instruction, system_prompt};
 use homie_plugin_api::{
-    Action, HistoryEntry, PlanRequest, Planner, PlannerInfo, Prompt, RobotSpec, TrialStart,
+    Action, HistoryEntry, PlanRequest, Planner, PlannerInfo, Prompt, RobotSpec, TrialStart, Usage,
+    ViewDirection, ViewImage,
 };
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -37,6 +39,31 @@ pub struct TrialSettings {
     pub execution: ExecutionLimits,
     /// Physical success criteria.
     pub criteria: SuccessCriteria,
+    /// Which pictures the trial renders.
+    #[serde(default)]
+    pub images: ImageSettings,
+}
+
+/// Which pictures a trial renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ImageSettings {
+    /// Render the four first-person views every round, send them to the planner
+    /// ([`PlanRequest::images`]) and keep them with the trial.
+    pub views: bool,
+    /// Side of each (square) view, pixels.
+    pub size: u32,
+    /// Draw a top-down picture of the trial: rooms, furniture, the base's path and the subtasks.
+    pub top_down: bool,
+}
+
+impl Default for ImageSettings {
+    fn default() -> Self {
+        ImageSettings {
+            views: false,
+            size: 224,
+            top_down: true,
+        }
+    }
 }
 
 impl Default for TrialSettings {
@@ -49,6 +76,7 @@ impl Default for TrialSettings {
             distance: DistanceLimits::default(),
             execution: ExecutionLimits::default(),
             criteria: SuccessCriteria::default(),
+            images: ImageSettings::default(),
         }
     }
 }
@@ -76,6 +104,9 @@ pub struct Ask {
     pub response: Option<String>,
     /// Why it could not be parsed.
     pub parse_error: Option<String>,
+    /// What the answer cost, when the planner reports usage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub usage: Option<Usage>,
 }
 
 /// The grounding of a subtask, by scene names.
@@ -154,11 +185,22 @@ pub enum JournalLine {
     },
 }
 
+/// A picture a trial drew, to be saved with it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrialPicture {
+    /// File name (`round-01-front.png`, `top-down.png`).
+    pub name: String,
+    /// The PNG file.
+    pub png: Vec<u8>,
+}
+
 /// A finished trial.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialOutput {
     /// The journal.
     pub journal: Vec<JournalLine>,
+    /// The pictures it drew ([`ImageSettings`]), in order.
+    pub pictures: Vec<TrialPicture>,
     /// The record for scoring.
     pub record: TrialRecord,
     /// Physics steps run (for throughput reports; not in the journal).
@@ -181,6 +223,9 @@ pub struct TrialSpec {
     /// Loop settings.
     pub settings: TrialSettings,
 }
+
+/// The parse error recorded for an answer the planner reports as cut off.
+const TRUNCATED: &str = "the answer was cut off at the model's token limit";
 
 fn round4(v: f64) -> f64 {
     (v * 1e4).round() / 1e4
@@ -273,6 +318,7 @@ pub fn run_trial(
         errors: Vec::new(),
         attempts: Vec::new(),
         aborted: None,
+        usage: None,
     };
     let trial_start = TrialStart {
         task_id: task.id.clone(),
@@ -304,6 +350,8 @@ pub fn run_trial(
     };
     let mut history: Vec<HistoryEntry> = Vec::new();
     let mut feedback: Option<String> = None;
+    let mut pictures: Vec<TrialPicture> = Vec::new();
+    let mut markers: Vec<Marker> = Vec::new();
 
     while end.is_none() {
         if record.rounds_used >= settings.max_rounds {
@@ -314,6 +362,11 @@ pub fn run_trial(
         let ticks_before = world.stats().control_ticks;
         let path_before = world.robot().path_length;
         let observation = observe(&world);
+        let images = if settings.images.views {
+            view_images(&world, settings.images.size, round, &mut pictures)
+        } else {
+            Vec::new()
+        };
         let mut asks = Vec::new();
         let mut parsed: Option<ParsedResponse> = None;
         let mut ask_feedback = feedback.clone();
@@ -339,6 +392,7 @@ pub fn run_trial(
                     system: system.clone(),
                     user: user.clone(),
                 },
+                images: images.clone(),
             };
             let answer = match guarded(|| planner.plan(&request)) {
                 Ok(Ok(answer)) => answer,
@@ -348,6 +402,7 @@ pub fn run_trial(
                         prompt: user,
                         response: None,
                         parse_error: None,
+                        usage: None,
                     });
                     break;
                 }
@@ -357,25 +412,33 @@ pub fn run_trial(
                         prompt: user,
                         response: None,
                         parse_error: None,
+                        usage: None,
                     });
                     break;
                 }
             };
-            match parse_response(&answer.text) {
+            if let Some(usage) = answer.usage {
+                let total = record.usage.unwrap_or_default().plus(usage);
+                record.usage = Some(total);
+            }
+            let outcome = if answer.truncated {
+                Err((None, TRUNCATED.to_string()))
+            } else {
+                parse_response(&answer.text).map_err(|e| (e.action_hint.clone(), e.to_string()))
+            };
+            match outcome {
                 Ok(p) => {
                     asks.push(Ask {
                         prompt: user,
                         response: Some(answer.text),
                         parse_error: None,
+                        usage: answer.usage,
                     });
                     parsed = Some(p);
                     break;
                 }
-                Err(error) => {
-                    let hint = error
-                        .action_hint
-                        .clone()
-                        .unwrap_or_else(|| "none".to_string());
+                Err((hint, error)) => {
+                    let hint = hint.unwrap_or_else(|| "none".to_string());
                     record.errors.push(ErrorEvent {
                         round,
                         code: ErrorCode::F1,
@@ -384,7 +447,8 @@ pub fn run_trial(
                     asks.push(Ask {
                         prompt: user,
                         response: Some(answer.text),
-                        parse_error: Some(error.to_string()),
+                        parse_error: Some(error),
+                        usage: answer.usage,
                     });
                 }
             }
@@ -477,6 +541,14 @@ pub fn run_trial(
                 }
             }
         }
+        if subtask.as_ref().is_some_and(|s| s.action != Action::End) {
+            let pose = world.robot().pose;
+            markers.push(Marker {
+                position: [pose[0], pose[1]],
+                number: round,
+                success: round_record.success,
+            });
+        }
         if let Some(subtask) = &subtask {
             record.steps.push(Step {
                 action: subtask.action,
@@ -510,13 +582,57 @@ pub fn run_trial(
         goals,
         record: Box::new(record.clone()),
     });
+    if settings.images.top_down {
+        let picture = crate::render::top_down(&world, &markers);
+        pictures.extend(encoded("top-down.png".to_string(), &picture));
+    }
     let stats = world.stats();
     TrialOutput {
         journal,
+        pictures,
         record,
         physics_steps: stats.physics_steps,
         physics_nanos: stats.physics_nanos,
     }
+}
+
+/// A picture as PNG, or nothing (with a warning) when it cannot be encoded.
+fn encoded(name: String, picture: &Picture) -> Option<TrialPicture> {
+    match picture.to_png() {
+        Ok(png) => Some(TrialPicture { name, png }),
+        Err(e) => {
+            tracing::warn!("cannot encode {name}: {e}");
+            None
+        }
+    }
+}
+
+/// Renders the four head-camera views of this round: kept as pictures, and returned for the
+/// planner's request.
+fn view_images(
+    world: &World,
+    size: u32,
+    round: u32,
+    pictures: &mut Vec<TrialPicture>,
+) -> Vec<ViewImage> {
+    use base64::Engine;
+    let views = crate::render::first_person_views(world, size);
+    ViewDirection::ALL
+        .iter()
+        .zip(views.iter())
+        .filter_map(|(direction, view)| {
+            let name = format!("round-{round:02}-{}.png", direction.as_str());
+            let picture = encoded(name, view)?;
+            let image = ViewImage {
+                direction: *direction,
+                width: view.width,
+                height: view.height,
+                png_base64: base64::engine::general_purpose::STANDARD.encode(&picture.png),
+            };
+            pictures.push(picture);
+            Some(image)
+        })
+        .collect()
 }
 
 fn grounding_record(world: &World, grounded: &Grounded) -> GroundingRecord {

@@ -195,6 +195,7 @@ mod tests {
                 system: String::new(),
                 user: String::new(),
             },
+            images: Vec::new(),
         }
     }
 

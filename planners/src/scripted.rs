@@ -142,9 +142,7 @@ impl Planner for ScriptedPlanner {
             ))
         })?;
         self.next += 1;
-        Ok(PlanResponse {
-            text: response.clone(),
-        })
+        Ok(PlanResponse::text(response.clone()))
     }
 }
 
@@ -184,6 +182,7 @@ mod tests {
                 system: String::new(),
                 user: String::new(),
             },
+            images: Vec::new(),
         }
     }
 

@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 #: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
-API_VERSION = {"major": 0, "minor": 2}
+API_VERSION = {"major": 0, "minor": 3}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
 #: Protocol version sent in ``hello``.

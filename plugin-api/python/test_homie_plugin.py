@@ -218,7 +218,7 @@ class ProtocolTest(PluginTest):
         hello = plugin.result("hello", HELLO)
         self.assertEqual(hello["kind"], "skill")
         self.assertEqual(hello["info"], {"name": "py-go-to", "version": "0.1.0",
-                                         "api_version": {"major": 0, "minor": 2}, "actions": ["Go to"]})
+                                         "api_version": homie_plugin.API_VERSION, "actions": ["Go to"]})
         self.assertEqual(plugin.close(), 0)
 
     def test_exceptions_become_errors_and_serving_goes_on(self):
@@ -406,7 +406,7 @@ class FixtureTest(PluginTest):
     def test_wrong_version_and_api(self):
         hello = self.fixture("wrong_version_planner.py").result("hello", HELLO)
         self.assertEqual(hello["version"], "9.0.0")
-        self.assertEqual(hello["info"]["api_version"], {"major": 0, "minor": 2})
+        self.assertEqual(hello["info"]["api_version"], homie_plugin.API_VERSION)
         hello = self.fixture("wrong_api_planner.py", "length").result("hello", HELLO)
         self.assertEqual(hello["version"], "0.1.0")
         self.assertEqual(hello["info"]["api_version"], {"major": 99, "minor": 0})

@@ -786,9 +786,10 @@ mod tests {
             Ok(())
         }
         fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError> {
-            Ok(PlanResponse {
-                text: format!("round {}: {}", request.round, request.task),
-            })
+            Ok(PlanResponse::text(format!(
+                "round {}: {}",
+                request.round, request.task
+            )))
         }
     }
 

@@ -27,7 +27,8 @@ pub use error::PluginError;
 pub use kinematics::{ArmSpec, RobotSpec};
 pub use planner::{
     Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
-    Planner, PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, View, ViewDirection,
+    Planner, PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, Usage, View,
+    ViewDirection, ViewImage,
 };
 pub use skill::{
     ArmCommand, GripperCommand, GripperState, JointInfo, JointKind, Lidar, OccupancyGrid, Skill,
@@ -62,8 +63,10 @@ impl std::fmt::Display for ApiVersion {
 
 /// The version of the contract defined by this crate. 0.2 added goal-informed planners
 /// ([`PlannerInfo::goal_informed`], [`TrialStart::goals`]), the floor plan
-/// ([`TrialStart::rooms`]) and whether a container surface is closed ([`Surface::closed`]).
-pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 2 };
+/// ([`TrialStart::rooms`]) and whether a container surface is closed ([`Surface::closed`]); 0.3
+/// added first-person images ([`PlanRequest::images`]) and answers that report their usage or
+/// their truncation ([`PlanResponse::usage`], [`PlanResponse::truncated`]).
+pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 3 };
 
 /// Rate at which skills are stepped, in Hz.
 pub const CONTROL_HZ: u32 = 30;

@@ -218,6 +218,21 @@ pub struct Prompt {
     pub user: String,
 }
 
+/// One first-person picture of the head camera, sent to multimodal planners when the experiment
+/// renders images (`[images] views = true`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ViewImage {
+    /// Direction of the view.
+    pub direction: ViewDirection,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// The PNG file, base64-encoded (standard alphabet, padded), ready for a `data:image/png`
+    /// URL.
+    pub png_base64: String,
+}
+
 /// One round's question to the planner.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanRequest {
@@ -239,21 +254,73 @@ pub struct PlanRequest {
     pub models: Vec<ModelInfo>,
     /// The same facts rendered as EMMOE prompt text.
     pub prompt: Prompt,
+    /// The four first-person views in [`ViewDirection::ALL`] order, when the experiment renders
+    /// images; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub images: Vec<ViewImage>,
+}
+
+/// What answering one ask cost a model-backed planner.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Usage {
+    /// Tokens of the prompt, as the model server counted them.
+    pub prompt_tokens: u64,
+    /// Tokens of the answer.
+    pub completion_tokens: u64,
+    /// Requests sent for this ask (more than 1 after retries).
+    pub requests: u32,
+    /// Wall time from the first request to the answer, ms.
+    pub latency_ms: f64,
+    /// Price of the tokens, when the experiment prices them (in the config's currency).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<f64>,
+}
+
+impl Usage {
+    /// The sum of two usages (cost is summed where either has one).
+    pub fn plus(self, other: Usage) -> Usage {
+        Usage {
+            prompt_tokens: self.prompt_tokens + other.prompt_tokens,
+            completion_tokens: self.completion_tokens + other.completion_tokens,
+            requests: self.requests + other.requests,
+            latency_ms: self.latency_ms + other.latency_ms,
+            cost: match (self.cost, other.cost) {
+                (None, None) => None,
+                (a, b) => Some(a.unwrap_or(0.0) + b.unwrap_or(0.0)),
+            },
+        }
+    }
 }
 
 /// The planner's answer: free text, parsed by the host.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanResponse {
     /// The answer text.
     pub text: String,
+    /// The answer was cut off (a language model stopped at its token limit): the host counts it
+    /// as a format failure and asks again, whatever the text holds.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub truncated: bool,
+    /// What the answer cost, for model-backed planners.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub usage: Option<Usage>,
 }
 
 impl PlanResponse {
+    /// A complete answer with this text and no usage.
+    pub fn text(text: impl Into<String>) -> Self {
+        PlanResponse {
+            text: text.into(),
+            truncated: false,
+            usage: None,
+        }
+    }
+
     /// A well-formed answer for `subtask` with the given analysis and model.
     pub fn format(analysis: &str, subtask: &Subtask, model: &str) -> Self {
-        PlanResponse {
-            text: format!("Analysis: {analysis}\nSubtask: {subtask}\nModel: {model}"),
-        }
+        PlanResponse::text(format!(
+            "Analysis: {analysis}\nSubtask: {subtask}\nModel: {model}"
+        ))
     }
 }
 

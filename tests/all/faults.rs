@@ -90,9 +90,7 @@ impl Planner for FaultyPlanner {
     fn plan(&mut self, _: &PlanRequest) -> Result<PlanResponse, PluginError> {
         self.calls += 1;
         match (self.calls, self.panic) {
-            (1, _) => Ok(PlanResponse {
-                text: answer("[Go to, sofa]"),
-            }),
+            (1, _) => Ok(PlanResponse::text(answer("[Go to, sofa]"))),
             (_, true) => panic!("planner exploded"),
             (_, false) => Err(PluginError::Internal("server unreachable".to_string())),
         }

@@ -4,6 +4,8 @@ mod determinism;
 mod errors;
 mod experiment;
 mod faults;
+mod images;
+mod llm;
 mod native;
 mod process;
 mod replay;

@@ -1,6 +1,8 @@
 //! Shared helpers of the end-to-end tests: bundled tasks, skill sets, and trials driven by a
 //! scripted planner.
 
+pub mod llm_server;
+
 use homie::plugins::SkillSet;
 use homie::task::{self, Task};
 use homie::trial::{JournalLine, RoundRecord, TrialOutput, TrialSettings, TrialSpec, run_trial};

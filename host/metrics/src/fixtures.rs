@@ -55,5 +55,6 @@ pub(crate) fn record(
         errors: Vec::new(),
         attempts: Vec::new(),
         aborted: None,
+        usage: None,
     }
 }

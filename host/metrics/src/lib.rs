@@ -26,6 +26,7 @@ pub mod skills;
 pub mod summary;
 pub mod table;
 pub mod trial;
+pub mod usage;
 
 pub use error_code::{ErrorCode, UnknownErrorCode};
 pub use errors::{ErrorGroup, ErrorStats};
@@ -38,3 +39,4 @@ pub use trial::{
     TrialScore, is_success, keypath_progress, matched_nodes, node_matches, plwsr_term, replans,
     task_progress,
 };
+pub use usage::UsageSummary;

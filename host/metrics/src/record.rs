@@ -126,6 +126,10 @@ pub struct TrialRecord {
     /// Why the trial was cut short by a plugin fault, if it was.
     #[serde(default)]
     pub aborted: Option<String>,
+    /// What the planner's answers cost, summed over the trial, when the planner reports usage
+    /// (model-backed planners).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub usage: Option<homie_plugin_api::Usage>,
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 
 use crate::ratio::ratio;
 use crate::summary::Accumulator;
-use crate::{ErrorStats, SkillStat, Summary, TrialRecord, TrialScore, skill_stats};
+use crate::{ErrorStats, SkillStat, Summary, TrialRecord, TrialScore, UsageSummary, skill_stats};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -23,6 +23,9 @@ pub struct MetricsReport {
     /// Share of the trials reporting a goal predicate whose goal held; `None` when none reports
     /// one.
     pub goal_satisfied: Option<f64>,
+    /// What a model-backed planner cost; `None` when no trial reports usage.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub usage: Option<UsageSummary>,
 }
 
 /// Scores a set of trials (normally every trial of a run: 3 per task).
@@ -52,6 +55,7 @@ pub fn score(records: &[TrialRecord]) -> MetricsReport {
         skills: skill_stats(records),
         errors: ErrorStats::split(records, &success),
         goal_satisfied: ratio(held, reported),
+        usage: UsageSummary::of(records),
     }
 }
 

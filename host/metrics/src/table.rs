@@ -1,6 +1,6 @@
 //! A fixed-width text rendering of a [`MetricsReport`].
 
-use crate::{ErrorCode, ErrorGroup, MetricsReport, Summary};
+use crate::{ErrorCode, ErrorGroup, MetricsReport, Summary, UsageSummary};
 use homie_plugin_api::Action;
 use std::fmt::Write;
 
@@ -14,7 +14,8 @@ fn percent(value: Option<f64>) -> String {
 
 /// Renders `report` as three plain-text tables: the headline metrics (overall, per split, per
 /// attribute; percentages with two decimals, `—` when undefined), the skill success rates, and
-/// the error counts of successful and failed trials in the paper's buckets.
+/// the error counts of successful and failed trials in the paper's buckets; then, for
+/// model-backed planners, requests, tokens, latency and cost.
 pub fn render_table(report: &MetricsReport) -> String {
     let mut out = String::new();
     render_summaries(&mut out, report);
@@ -22,7 +23,27 @@ pub fn render_table(report: &MetricsReport) -> String {
     render_skills(&mut out, report);
     out.push('\n');
     render_errors(&mut out, report);
+    if let Some(usage) = &report.usage {
+        out.push('\n');
+        render_usage(&mut out, usage);
+    }
     out
+}
+
+fn render_usage(out: &mut String, usage: &UsageSummary) {
+    let _ = writeln!(
+        out,
+        "planner usage over {} trials: {} requests, {} prompt + {} answer tokens",
+        usage.trials, usage.requests, usage.prompt_tokens, usage.completion_tokens
+    );
+    let _ = writeln!(
+        out,
+        "per trial: {:.0} tokens, {:.0} ms; per request: {:.0} ms",
+        usage.tokens_per_trial, usage.latency_ms_per_trial, usage.latency_ms_per_request
+    );
+    if let Some(cost) = usage.cost {
+        let _ = writeln!(out, "cost: {cost:.4}");
+    }
 }
 
 fn render_summaries(out: &mut String, report: &MetricsReport) {
@@ -251,6 +272,32 @@ mod tests {
         assert!(!render_table(&rep).contains("goal satisfied"));
         rep.goal_satisfied = Some(0.25);
         assert!(render_table(&rep).contains("goal satisfied: 25.00%\n"));
+    }
+
+    #[test]
+    fn usage_block_appears_only_for_model_backed_planners() {
+        let mut rep = report();
+        assert!(!render_table(&rep).contains("planner usage"));
+        rep.usage = Some(UsageSummary {
+            trials: 2,
+            requests: 5,
+            prompt_tokens: 4000,
+            completion_tokens: 300,
+            tokens_per_trial: 2150.0,
+            latency_ms_per_trial: 1200.0,
+            latency_ms_per_request: 480.0,
+            cost: Some(0.0123),
+        });
+        let text = render_table(&rep);
+        let tail: Vec<&str> = text.lines().rev().take(3).collect();
+        assert_eq!(
+            tail,
+            [
+                "cost: 0.0123",
+                "per trial: 2150 tokens, 1200 ms; per request: 480 ms",
+                "planner usage over 2 trials: 5 requests, 4000 prompt + 300 answer tokens",
+            ]
+        );
     }
 
     #[test]

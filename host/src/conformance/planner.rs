@@ -76,6 +76,7 @@ fn request(observation: Observation, history: Vec<HistoryEntry>, task: &str) -> 
             user,
         },
         models,
+        images: Vec::new(),
     }
 }
 

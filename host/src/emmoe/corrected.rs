@@ -294,6 +294,7 @@ fn trial_record(
         errors: Vec::new(),
         attempts: Vec::new(),
         aborted: None,
+        usage: None,
     })
 }
 

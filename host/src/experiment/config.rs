@@ -5,6 +5,7 @@ use crate::plugins::process::Framing;
 use crate::plugins::{PluginSpec, Transport};
 use crate::source::{Source, SourceError};
 use crate::trial::TrialSettings;
+use homie_llm::LlmSettings;
 use homie_plugin_api::{Action, CONTROL_HZ};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -26,9 +27,48 @@ pub struct ConfigFile {
     /// `[limits]`.
     #[serde(default)]
     pub limits: LimitsSection,
+    /// `[images]`: the pictures each trial renders.
+    #[serde(default)]
+    pub images: ImagesSection,
+    /// `[llm]`: the endpoint and sampling settings of the `llm` planner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub llm: Option<LlmSettings>,
     /// `[plugins.NAME]`: plugins from outside the host, by name.
     #[serde(default)]
     pub plugins: BTreeMap<String, Spanned<PluginEntry>>,
+}
+
+/// `[images]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImagesSection {
+    /// Render the four first-person views each round, send them to the planner and save them.
+    #[serde(default)]
+    pub views: bool,
+    /// Side of each square view, pixels (16 to 1024; default 224).
+    #[serde(default = "default_image_size")]
+    pub size: Spanned<u32>,
+    /// Save a top-down picture of every trial (default true).
+    #[serde(default = "default_true")]
+    pub top_down: bool,
+}
+
+fn default_image_size() -> Spanned<u32> {
+    Spanned::new(0..0, 224)
+}
+
+fn default_true() -> bool {
+    true
+}
+
+impl Default for ImagesSection {
+    fn default() -> Self {
+        ImagesSection {
+            views: false,
+            size: default_image_size(),
+            top_down: true,
+        }
+    }
 }
 
 /// `[plugins.NAME]`: a planner or skill loaded from outside the host. Either `kind` with the
@@ -270,6 +310,59 @@ pub struct Config {
     pub settings: TrialSettings,
     /// The `[plugins.*]` entries, resolved (manifests read, paths resolved).
     pub plugins: BTreeMap<String, PluginSpec>,
+    /// The `[llm]` section, validated, its template paths resolved.
+    pub llm: Option<LlmSettings>,
+}
+
+/// The spans of the `[llm]` section's fields, to locate the errors found by validating it.
+#[derive(Deserialize)]
+struct LlmSpans {
+    #[serde(default)]
+    llm: Option<Spanned<BTreeMap<String, Spanned<toml::Value>>>>,
+}
+
+/// Resolves the `[llm]` section's template paths against `base` and validates it; an error
+/// names the line of the field concerned.
+fn resolve_llm(
+    source: &Source,
+    file: &ConfigFile,
+    base: &Path,
+) -> Result<Option<LlmSettings>, SourceError> {
+    let uses_llm = file
+        .planner
+        .name
+        .get_ref()
+        .eq_ignore_ascii_case(homie_llm::NAME)
+        && !file.plugins.contains_key(file.planner.name.get_ref());
+    let Some(settings) = &file.llm else {
+        if uses_llm {
+            return Err(source.error(
+                &file.planner.name,
+                "planner.name",
+                "the `llm` planner needs an [llm] section naming at least `base_url` and `model`",
+            ));
+        }
+        return Ok(None);
+    };
+    let mut settings = settings.clone();
+    for template in [&mut settings.system_template, &mut settings.user_template]
+        .into_iter()
+        .flatten()
+    {
+        *template = base.join(&*template);
+    }
+    if let Err(error) = settings.validate() {
+        let spans: LlmSpans = source.parse()?;
+        let span = spans.llm.map_or(0..0, |table| {
+            let key = error.field.split('.').next().unwrap_or_default();
+            table
+                .get_ref()
+                .get(key)
+                .map_or_else(|| table.span(), Spanned::span)
+        });
+        return Err(source.error_at(span, &format!("llm.{}", error.field), error.message));
+    }
+    Ok(Some(settings))
 }
 
 /// Reads and validates a configuration file.
@@ -316,6 +409,16 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
     if limits.start_jitter == 0.0 {
         settings.start_yaw_jitter = 0.0;
     }
+    let images = &file.images;
+    let size = *images.size.get_ref();
+    if !(16..=1024).contains(&size) {
+        return Err(source.error(&images.size, "images.size", "must be 16 to 1024 pixels"));
+    }
+    settings.images = crate::trial::ImageSettings {
+        views: images.views,
+        size,
+        top_down: images.top_down,
+    };
     settings.distance.far = limits.far;
     settings.distance.near = limits.near;
     settings.execution.attempts = limits.attempts.max(1);
@@ -361,7 +464,9 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
             ));
         }
     }
+    let llm = resolve_llm(&source, &file, base_dir)?;
     Ok(Config {
+        llm,
         plugins,
         task_paths: file.experiment.tasks.iter().map(|t| base.join(t)).collect(),
         output: base.join(&file.experiment.output),
@@ -621,6 +726,28 @@ mod tests {
         let text = MINIMAL.replace("name = \"x\"\n", "name = \"x\"\ntrials = 0\n");
         let err = load(&write(dir.path(), &text)).expect_err("zero trials");
         assert_eq!(err.field, "experiment.trials", "{err}");
+
+        let text = format!("{MINIMAL}\n[images]\nviews = true\nsize = 8\n");
+        let err = load(&write(dir.path(), &text)).expect_err("tiny images");
+        assert_eq!((err.line, err.field.as_str()), (10, "images.size"), "{err}");
+    }
+
+    #[test]
+    fn images_default_to_a_top_down_picture_only() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let config = load(&write(dir.path(), MINIMAL)).expect("minimal config");
+        let images = config.settings.images;
+        assert_eq!(
+            (images.views, images.size, images.top_down),
+            (false, 224, true)
+        );
+        let text = format!("{MINIMAL}\n[images]\nviews = true\nsize = 96\ntop_down = false\n");
+        let config = load(&write(dir.path(), &text)).expect("images config");
+        let images = config.settings.images;
+        assert_eq!(
+            (images.views, images.size, images.top_down),
+            (true, 96, false)
+        );
     }
 
     #[test]

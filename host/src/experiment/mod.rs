@@ -7,6 +7,8 @@
 //!   sha256 of their files, tasks, seeds;
 //! - `journals/<task>-<trial>.jsonl`: one journal per trial (written whole, then renamed into
 //!   place, so a journal is either complete or absent);
+//! - `images/<task>-<trial>/`: the trial's pictures (`[images]`): `top-down.png`, and with
+//!   `views = true` the head camera's views of each round, `round-NN-<direction>.png`;
 //! - `trials.json`: the scored record of every trial;
 //! - `metrics.json`: the metrics report;
 //! - `timings.json`: wall-clock and physics figures (kept out of the journals, which are
@@ -19,6 +21,7 @@ use crate::plugins::{PluginError, SkillSet, builtin_planner};
 use crate::source::SourceError;
 use crate::task::{self, Task};
 use crate::trial::{JournalLine, TrialOutput, TrialSpec, run_trial};
+use homie_llm::{LlmPlanner, ResponseCache};
 use homie_metrics::{MetricsReport, TrialRecord, score};
 use homie_plugin_api::{Planner, RobotSpec, Skill};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -63,6 +66,9 @@ pub struct Experiment {
     pub config: Config,
     /// The tasks to run, in order.
     pub tasks: Vec<Arc<Task>>,
+    /// Whether the `llm` planner answers from and records into the response cache (default on;
+    /// `homie run --no-cache` turns it off).
+    pub response_cache: bool,
 }
 
 /// The seed of one trial, derived from the experiment seed, the task id and the trial index.
@@ -101,6 +107,17 @@ pub struct RunSummary {
     pub metrics: MetricsReport,
     /// Wall-clock seconds.
     pub seconds: f64,
+    /// How the `llm` planner's response cache served this run, when it was used.
+    pub llm_cache: Option<CacheCounts>,
+}
+
+/// Asks answered from the response cache (hits) and sent to the endpoint (misses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct CacheCounts {
+    /// Answered from the cache.
+    pub hits: u64,
+    /// Sent to the endpoint.
+    pub misses: u64,
 }
 
 #[derive(Serialize)]
@@ -133,6 +150,9 @@ struct Timings {
     trials: Vec<TrialTiming>,
     physics_steps: u64,
     physics_seconds: f64,
+    /// How the response cache served the run (`llm` planner only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    llm_cache: Option<CacheCounts>,
 }
 
 #[derive(Serialize)]
@@ -176,13 +196,28 @@ pub fn journal_bytes(journal: &[JournalLine]) -> Vec<u8> {
     bytes
 }
 
-/// The planner a configuration names: built-in, or a `[plugins.*]` entry.
-pub fn load_planner(config: &Config) -> Result<Box<dyn Planner>, PluginError> {
+/// The planner a configuration names: built-in, or a `[plugins.*]` entry. The `llm` planner
+/// records its answers in `llm_cache` when one is given.
+pub fn load_planner(
+    config: &Config,
+    llm_cache: Option<&Arc<ResponseCache>>,
+) -> Result<Box<dyn Planner>, PluginError> {
     let name = config.file.planner.name.get_ref();
-    match config.plugin(name) {
-        Some(spec) => spec.open_planner(),
-        None => builtin_planner(&name.to_lowercase(), &config.planner_options()),
+    if let Some(spec) = config.plugin(name) {
+        return spec.open_planner();
     }
+    if let (true, Some(settings)) = (uses_llm(config), &config.llm) {
+        let planner = LlmPlanner::new(settings.clone(), llm_cache.cloned())
+            .map_err(|e| PluginError::Planner(format!("llm: {e}")))?;
+        return Ok(Box::new(planner));
+    }
+    builtin_planner(&name.to_lowercase(), &config.planner_options())
+}
+
+/// Whether a configuration's planner is the built-in `llm` planner.
+fn uses_llm(config: &Config) -> bool {
+    let name = config.file.planner.name.get_ref();
+    name.eq_ignore_ascii_case(homie_llm::NAME) && config.plugin(name).is_none()
 }
 
 /// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
@@ -217,12 +252,28 @@ pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
 }
 
 impl Experiment {
-    /// How many trials run at once: `experiment.workers`, or every available core when 0.
+    /// How many trials run at once: `experiment.workers`, or when 0 every available core (for
+    /// the `llm` planner, whose trials mostly wait on the endpoint: `llm.concurrency`).
     pub fn workers(&self) -> usize {
-        match self.config.file.experiment.workers {
-            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            n => n as usize,
+        match (self.config.file.experiment.workers, &self.config.llm) {
+            (0, Some(llm)) if uses_llm(&self.config) => llm.concurrency.max(1) as usize,
+            (0, _) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            (n, _) => n as usize,
         }
+    }
+
+    /// The `llm` planner's response cache: `<experiment.output>/.llm-cache`, unless the
+    /// experiment does not use the `llm` planner or [`Experiment::response_cache`] is off.
+    fn llm_cache(&self) -> Result<Option<Arc<ResponseCache>>, ExperimentError> {
+        if !self.response_cache || !uses_llm(&self.config) {
+            return Ok(None);
+        }
+        let dir = self.config.output.join(".llm-cache");
+        let cache = ResponseCache::open(&dir).map_err(|e| ExperimentError::Io {
+            path: dir.clone(),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+        Ok(Some(Arc::new(cache)))
     }
 
     /// Fingerprints of the `[plugins.*]` entries the planner and skill bindings use.
@@ -252,6 +303,7 @@ impl Experiment {
         Ok(Experiment {
             config,
             tasks: tasks.into_iter().map(Arc::new).collect(),
+            response_cache: true,
         })
     }
 
@@ -288,13 +340,18 @@ impl Experiment {
         let workers = self.workers().clamp(1, specs.len().max(1));
         // Every worker drives its own planner and skills (and builds one World per trial), so
         // a trial's outcome depends only on its spec: the same as a sequential run.
+        let llm_cache = self.llm_cache()?;
         let mut sets = Vec::with_capacity(workers);
         for _ in 0..workers {
-            sets.push((load_planner(&self.config)?, load_skills(&self.config)?));
+            sets.push((
+                load_planner(&self.config, llm_cache.as_ref())?,
+                load_skills(&self.config)?,
+            ));
         }
         let planner_name = file.planner.name.get_ref().clone();
         let journals = directory.join("journals");
         std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
+        let images = directory.join("images");
 
         let resolved = toml::to_string_pretty(file).unwrap_or_default();
         write_atomic(&directory.join("config.toml"), resolved.as_bytes())?;
@@ -339,7 +396,7 @@ impl Experiment {
             let mut handles = Vec::new();
             for (mut planner, mut skills) in sets {
                 let sender = sender.clone();
-                let (specs, next, journals) = (&specs, &next, &journals);
+                let (specs, next, journals, images) = (&specs, &next, &journals, &images);
                 handles.push(scope.spawn(move || -> Result<(), ExperimentError> {
                     loop {
                         let index = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -351,6 +408,14 @@ impl Experiment {
                         let path =
                             journals.join(format!("{}-{}.jsonl", spec.task.id, spec.trial + 1));
                         write_atomic(&path, &journal_bytes(&output.journal))?;
+                        if !output.pictures.is_empty() {
+                            let folder =
+                                images.join(format!("{}-{}", spec.task.id, spec.trial + 1));
+                            std::fs::create_dir_all(&folder).map_err(io_error(&folder))?;
+                            for picture in &output.pictures {
+                                write_atomic(&folder.join(&picture.name), &picture.png)?;
+                            }
+                        }
                         let report = TrialReport {
                             record: output.record,
                             seconds: trial_started.elapsed().as_secs_f64(),
@@ -397,6 +462,10 @@ impl Experiment {
         write_atomic(&directory.join("trials.json"), &json(&records))?;
         write_atomic(&directory.join("metrics.json"), &json(&metrics))?;
         let seconds = started.elapsed().as_secs_f64();
+        let llm_cache = llm_cache.map(|cache| CacheCounts {
+            hits: cache.hits(),
+            misses: cache.misses(),
+        });
         let timings = Timings {
             seconds,
             trials: reports
@@ -411,6 +480,7 @@ impl Experiment {
                 .collect(),
             physics_steps: reports.iter().map(|r| r.physics_steps).sum(),
             physics_seconds: reports.iter().map(|r| r.physics_seconds).sum(),
+            llm_cache,
         };
         write_atomic(&directory.join("timings.json"), &json(&timings))?;
         Ok(RunSummary {
@@ -418,6 +488,7 @@ impl Experiment {
             trials: reports,
             metrics,
             seconds,
+            llm_cache,
         })
     }
 }

@@ -125,12 +125,10 @@ impl Planner for InteractivePlanner {
             format!("[{typed}]")
         };
         let action = Subtask::parse_bracket(&bracketed).ok().map(|s| s.action);
-        Ok(PlanResponse {
-            text: format!(
-                "Analysis: typed at the prompt\nSubtask: {bracketed}\nModel: {}",
-                model_for(request, action)
-            ),
-        })
+        Ok(PlanResponse::text(format!(
+            "Analysis: typed at the prompt\nSubtask: {bracketed}\nModel: {}",
+            model_for(request, action)
+        )))
     }
 }
 
@@ -166,6 +164,7 @@ mod tests {
                 system: String::new(),
                 user: "Task: t\nInventory: None".into(),
             },
+            images: Vec::new(),
         }
     }
 

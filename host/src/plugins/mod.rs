@@ -226,10 +226,11 @@ impl SkillSet {
 }
 
 /// The names of the built-in planners: those of `homie-planners`, the host's `replay` (which
-/// reads the host's own journals) and `interactive` (a person at the terminal).
+/// reads the host's own journals) and `interactive` (a person at the terminal), and `llm` (a
+/// language model behind an OpenAI-compatible endpoint, configured by the `[llm]` section).
 pub fn builtin_planner_names() -> Vec<&'static str> {
     let mut names = homie_planners::builtin_planner_names().to_vec();
-    names.extend([replay::NAME, interactive::NAME]);
+    names.extend([replay::NAME, interactive::NAME, homie_llm::NAME]);
     names
 }
 
@@ -245,6 +246,12 @@ pub fn builtin_planner(
             )));
         }
         return Ok(Box::new(interactive::InteractivePlanner::stdio()));
+    }
+    if name.trim().eq_ignore_ascii_case(homie_llm::NAME) {
+        return Err(PluginError::Planner(
+            "planner `llm` is configured by the [llm] section of an experiment, not by options"
+                .to_string(),
+        ));
     }
     if name.trim().eq_ignore_ascii_case(replay::NAME) {
         let run = options.get("run").ok_or_else(|| {

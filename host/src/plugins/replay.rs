@@ -90,7 +90,7 @@ impl Planner for ReplayPlanner {
 
     fn plan(&mut self, _request: &PlanRequest) -> Result<PlanResponse, PluginError> {
         match self.answers.pop_front() {
-            Some(Some(text)) => Ok(PlanResponse { text }),
+            Some(Some(text)) => Ok(PlanResponse::text(text)),
             Some(None) => Err(PluginError::Internal(format!(
                 "replay: the recorded planner failed here ({})",
                 self.journal.display()

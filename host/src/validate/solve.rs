@@ -41,7 +41,11 @@ pub fn solve(
         &Source::inline("validate --solve", &text),
         Path::new("validate.toml"),
     )?;
-    let experiment = Experiment { config, tasks };
+    let experiment = Experiment {
+        config,
+        tasks,
+        response_cache: true,
+    };
     let summary = experiment.run(directory, progress, |_, _| {})?;
     let mut tally: BTreeMap<&str, (u32, u32)> = BTreeMap::new();
     for trial in &summary.trials {

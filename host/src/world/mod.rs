@@ -10,6 +10,7 @@ pub mod grid;
 pub mod groups;
 mod query;
 mod robot;
+pub mod scenery;
 mod step;
 
 pub use robot::{CommandReport, RobotState};

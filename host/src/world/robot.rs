@@ -9,6 +9,9 @@ use homie_plugin_api::{ArmCommand, RobotSpec, SkillCommand};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// Spacing of the points of [`RobotState::trail`], m.
+pub(crate) const TRAIL_STEP: f64 = 0.02;
+
 /// A held object: the fixed joint of the magic grasp and the object's pose in the gripper frame.
 #[derive(Debug, Clone)]
 pub(crate) struct Hold {
@@ -50,6 +53,9 @@ pub struct RobotState {
     pub gripper_closed: bool,
     /// Distance the base has travelled, m.
     pub path_length: f64,
+    /// The base's path on the floor: its start `[x, y]`, then a point each time the base has
+    /// moved at least 0.02 m from the last one recorded.
+    pub trail: Vec<[f64; 2]>,
     pub(crate) base_body: RigidBodyHandle,
     pub(crate) gripper_body: RigidBodyHandle,
     pub(crate) base_command: [f64; 2],
@@ -99,6 +105,7 @@ impl RobotState {
             arm,
             gripper_closed: false,
             path_length: 0.0,
+            trail: vec![[start[0], start[1]]],
             base_body,
             gripper_body,
             base_command: [0.0, 0.0],
@@ -151,6 +158,19 @@ impl RobotState {
                 ArmCommand::Position(q) => self.arm[k] + (q[k] - self.arm[k]).clamp(-step, step),
             };
             self.arm[k] = next.clamp(limits[k].lower, limits[k].upper);
+        }
+    }
+
+    /// Appends the base position to the trail when it is at least [`TRAIL_STEP`] from the last
+    /// recorded point.
+    pub(crate) fn record_trail(&mut self) {
+        let here = [self.pose[0], self.pose[1]];
+        let far_enough = self
+            .trail
+            .last()
+            .is_none_or(|last| (here[0] - last[0]).hypot(here[1] - last[1]) >= TRAIL_STEP);
+        if far_enough {
+            self.trail.push(here);
         }
     }
 

@@ -116,6 +116,7 @@ impl World {
         ];
         self.robot.path_length += moved[0].hypot(moved[1]);
         self.robot.pose = next;
+        self.robot.record_trail();
         if let Some(body) = self.physics.bodies.get_mut(self.robot.base_body) {
             body.set_next_kinematic_position(yaw_pose([next[0], next[1], 0.0], next[2]));
         }

@@ -150,6 +150,7 @@ fn plan_request(history: &[HistoryEntry]) -> PlanRequest {
             system: String::new(),
             user: String::new(),
         },
+        images: Vec::new(),
     }
 }
 

@@ -385,6 +385,7 @@ fn request(
             system: String::new(),
             user: String::new(),
         },
+        images: Vec::new(),
     }
 }
 
