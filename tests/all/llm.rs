@@ -1,8 +1,9 @@
 //! The `llm` planner against a real model server: llama.cpp serving SmolLM2-135M, a model small
 //! enough for CI and too small to plan well. The assertions are on structure, never on wording:
 //! every round is recorded with its asks, format failures are counted and fed back, tokens and
-//! latency are reported per trial, and a rerun answered from the response cache gives identical
-//! journals without the server.
+//! latency are reported per trial, a rerun answered from the response cache gives identical
+//! journals without the server, and a run without the cache against the stopped server records
+//! why each trial ended.
 
 use homie::trial::JournalLine;
 use homie_metrics::ErrorCode;
@@ -41,7 +42,7 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
     };
     let dir = tempfile::tempdir().expect("tempdir");
     let extra = format!(
-        "[llm]\nbase_url = \"{}\"\nmodel = \"smollm2\"\nmax_tokens = 48\nconcurrency = 2\n\n\
+        "[llm]\nbase_url = \"{}\"\nmodel = \"smollm2\"\nmax_tokens = 48\nconcurrency = 2\nretries = 0\n\n\
          [limits]\nmax_rounds = 2\nmax_format_failures = 2\n",
         server.base_url
     );
@@ -133,4 +134,18 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
         "a cached rerun writes identical journals"
     );
     assert_eq!(second.metrics, first.metrics);
+
+    // Without the cache (`homie run --no-cache`) every ask needs the server, which is gone:
+    // each trial ends as a planner fault with the reason recorded, and the run completes.
+    let mut uncached = experiment.clone();
+    uncached.response_cache = false;
+    let third = uncached
+        .run(&dir.path().join("third"), false, |_, _| {})
+        .expect("a run against a dead endpoint still completes");
+    assert_eq!(third.llm_cache, None);
+    assert_eq!(third.trials.len(), 2);
+    for trial in &third.trials {
+        let reason = trial.record.aborted.as_deref().unwrap_or_default();
+        assert!(reason.contains("/chat/completions"), "{reason}");
+    }
 }

@@ -407,18 +407,32 @@ fn draw_path(pixmap: &mut Pixmap, map: &MapFrame, world: &World) {
     }
 }
 
-/// Where to draw a marker meant for `at`: there, or (when it would hide an earlier marker, as
-/// a Pick does at the spot its Go to ended) one marker width further right, as often as needed.
+/// Where to draw a marker meant for `at`: there, or, when it would hide an earlier marker (as a
+/// Pick does at the spot its Go to ended), the first free place on rings of 6, 12, 18, …
+/// places around it, so that a cluster stays beside the spot it belongs to.
 fn free_spot(at: (f32, f32), placed: &[(f32, f32)]) -> (f32, f32) {
     let step = 2.0 * MARKER_RADIUS + 2.0;
-    let mut center = at;
-    while placed
-        .iter()
-        .any(|p| (p.0 - center.0).hypot(p.1 - center.1) < step - 1.0)
-    {
-        center.0 += step;
+    let free = |c: (f32, f32)| {
+        placed
+            .iter()
+            .all(|p| (p.0 - c.0).hypot(p.1 - c.1) >= step - 1.0)
+    };
+    if free(at) {
+        return at;
     }
-    center
+    // Every marker fits on the rings up to the `placed.len()`-th.
+    for ring in 1..=placed.len() {
+        let places = 6 * ring;
+        for k in 0..places {
+            let angle = std::f32::consts::TAU * k as f32 / places as f32;
+            let radius = step * ring as f32;
+            let c = (at.0 + radius * angle.cos(), at.1 - radius * angle.sin());
+            if free(c) {
+                return c;
+            }
+        }
+    }
+    at
 }
 
 /// A filled, outlined circle with its number in white.
@@ -444,14 +458,29 @@ mod marker_tests {
     use super::*;
 
     #[test]
-    fn markers_at_one_spot_are_set_side_by_side() {
+    fn markers_at_one_spot_gather_around_it_without_overlapping() {
         let step = 2.0 * MARKER_RADIUS + 2.0;
         assert_eq!(free_spot((100.0, 50.0), &[]), (100.0, 50.0));
-        let placed = [(100.0, 50.0)];
-        assert_eq!(free_spot((100.0, 50.0), &placed), (100.0 + step, 50.0));
-        let placed = [(100.0, 50.0), (100.0 + step, 50.0)];
-        assert_eq!(free_spot((101.0, 51.0), &placed), (101.0 + 2.0 * step, 51.0));
-        // Far enough apart: left where it is.
-        assert_eq!(free_spot((200.0, 50.0), &placed), (200.0, 50.0));
+        let mut placed = Vec::new();
+        for _ in 0..9 {
+            let c = free_spot((100.0, 50.0), &placed);
+            placed.push(c);
+        }
+        assert_eq!(placed[0], (100.0, 50.0));
+        assert!((placed[1].0 - (100.0 + step)).abs() < 1e-3 && (placed[1].1 - 50.0).abs() < 1e-3);
+        for (i, a) in placed.iter().enumerate() {
+            assert!(
+                (a.0 - 100.0).hypot(a.1 - 50.0) <= 2.0 * step + 1e-3,
+                "stays near: {a:?}"
+            );
+            for b in &placed[i + 1..] {
+                assert!(
+                    (a.0 - b.0).hypot(a.1 - b.1) >= step - 1.0,
+                    "{a:?} hides {b:?}"
+                );
+            }
+        }
+        // Far enough from the others: left where it is.
+        assert_eq!(free_spot((300.0, 50.0), &placed), (300.0, 50.0));
     }
 }
