@@ -149,3 +149,22 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
         assert!(reason.contains("/chat/completions"), "{reason}");
     }
 }
+
+#[test]
+fn llm_trials_run_as_many_at_once_as_the_endpoint_is_given() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let llm = "[llm]\nbase_url = \"http://127.0.0.1:9/v1\"\nmodel = \"m\"\nconcurrency = 6\n";
+    let experiment = experiment_config(dir.path(), "llm", &["t001"], 1, llm).expect("loads");
+    assert_eq!(
+        experiment.workers(),
+        6,
+        "llm.concurrency, whatever the cores"
+    );
+    let mut experiment = experiment;
+    experiment.config.file.experiment.workers = 2;
+    assert_eq!(
+        experiment.workers(),
+        2,
+        "an explicit experiment.workers wins"
+    );
+}

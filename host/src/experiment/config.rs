@@ -733,6 +733,42 @@ mod tests {
     }
 
     #[test]
+    fn the_llm_section_is_required_by_its_planner_and_checked_field_by_field() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let llm = MINIMAL.replace("name = \"oracle\"", "name = \"llm\"");
+        let err = load(&write(dir.path(), &llm)).expect_err("no [llm]");
+        assert_eq!((err.line, err.field.as_str()), (6, "planner.name"), "{err}");
+        assert!(err.message.contains("[llm]"), "{err}");
+
+        let section = "\n[llm]\nbase_url = \"http://127.0.0.1:8080/v1\"\nmodel = \"m\"\n";
+        let config = load(&write(dir.path(), &format!("{llm}{section}"))).expect("valid");
+        let settings = config.llm.expect("settings");
+        assert_eq!((settings.model.as_str(), settings.concurrency), ("m", 4));
+
+        let text = format!("{llm}{section}temperature = 5.0\n");
+        let err = load(&write(dir.path(), &text)).expect_err("too hot");
+        assert_eq!(
+            (err.line, err.field.as_str()),
+            (11, "llm.temperature"),
+            "{err}"
+        );
+
+        let text = format!("{llm}{section}user_template = \"missing.j2\"\n");
+        let err = load(&write(dir.path(), &text)).expect_err("no template");
+        assert_eq!(
+            (err.line, err.field.as_str()),
+            (11, "llm.user_template"),
+            "{err}"
+        );
+        assert!(err.message.contains("missing.j2"), "{err}");
+
+        let text = format!("{llm}{section}modle = \"typo\"\n");
+        let err = load(&write(dir.path(), &text)).expect_err("unknown field");
+        assert_eq!(err.line, 11, "{err}");
+        assert!(err.message.contains("modle"), "{err}");
+    }
+
+    #[test]
     fn images_default_to_a_top_down_picture_only() {
         let dir = tempfile::tempdir().expect("tempdir");
         let config = load(&write(dir.path(), MINIMAL)).expect("minimal config");
