@@ -562,7 +562,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
                     "response cache: {} of {} asks answered from {}\n",
                     c.hits,
                     c.hits + c.misses,
-                    experiment.config.output.join(".llm-cache").display()
+                    experiment.llm_cache_dir().display()
                 )
             });
             Ok(format!(

@@ -310,7 +310,8 @@ pub struct Config {
     pub settings: TrialSettings,
     /// The `[plugins.*]` entries, resolved (manifests read, paths resolved).
     pub plugins: BTreeMap<String, PluginSpec>,
-    /// The `[llm]` section, validated, its template paths resolved.
+    /// The `[llm]` section, validated, its template paths resolved; `None` unless the planner is
+    /// the built-in `llm` planner.
     pub llm: Option<LlmSettings>,
 }
 
@@ -321,8 +322,8 @@ struct LlmSpans {
     llm: Option<Spanned<BTreeMap<String, Spanned<toml::Value>>>>,
 }
 
-/// Resolves the `[llm]` section's template paths against `base` and validates it; an error
-/// names the line of the field concerned.
+/// Resolves the `[llm]` section's template paths against `base` and validates it (an error
+/// names the line of the field concerned); returns it when the planner is `llm`.
 fn resolve_llm(
     source: &Source,
     file: &ConfigFile,
@@ -362,7 +363,7 @@ fn resolve_llm(
         });
         return Err(source.error_at(span, &format!("llm.{}", error.field), error.message));
     }
-    Ok(Some(settings))
+    Ok(uses_llm.then_some(settings))
 }
 
 /// Reads and validates a configuration file.

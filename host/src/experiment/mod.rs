@@ -206,18 +206,12 @@ pub fn load_planner(
     if let Some(spec) = config.plugin(name) {
         return spec.open_planner();
     }
-    if let (true, Some(settings)) = (uses_llm(config), &config.llm) {
+    if let Some(settings) = &config.llm {
         let planner = LlmPlanner::new(settings.clone(), llm_cache.cloned())
             .map_err(|e| PluginError::Planner(format!("llm: {e}")))?;
         return Ok(Box::new(planner));
     }
     builtin_planner(&name.to_lowercase(), &config.planner_options())
-}
-
-/// Whether a configuration's planner is the built-in `llm` planner.
-fn uses_llm(config: &Config) -> bool {
-    let name = config.file.planner.name.get_ref();
-    name.eq_ignore_ascii_case(homie_llm::NAME) && config.plugin(name).is_none()
 }
 
 /// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
@@ -256,19 +250,24 @@ impl Experiment {
     /// the `llm` planner, whose trials mostly wait on the endpoint: `llm.concurrency`).
     pub fn workers(&self) -> usize {
         match (self.config.file.experiment.workers, &self.config.llm) {
-            (0, Some(llm)) if uses_llm(&self.config) => llm.concurrency.max(1) as usize,
+            (0, Some(llm)) => llm.concurrency.max(1) as usize,
             (0, _) => std::thread::available_parallelism().map_or(1, |n| n.get()),
             (n, _) => n as usize,
         }
     }
 
-    /// The `llm` planner's response cache: `<experiment.output>/.llm-cache`, unless the
-    /// experiment does not use the `llm` planner or [`Experiment::response_cache`] is off.
+    /// Where the `llm` planner's response cache lives: `<experiment.output>/.llm-cache`.
+    pub fn llm_cache_dir(&self) -> PathBuf {
+        self.config.output.join(".llm-cache")
+    }
+
+    /// The `llm` planner's response cache, unless the experiment does not use the `llm` planner
+    /// or [`Experiment::response_cache`] is off.
     fn llm_cache(&self) -> Result<Option<Arc<ResponseCache>>, ExperimentError> {
-        if !self.response_cache || !uses_llm(&self.config) {
+        if !self.response_cache || self.config.llm.is_none() {
             return Ok(None);
         }
-        let dir = self.config.output.join(".llm-cache");
+        let dir = self.llm_cache_dir();
         let cache = ResponseCache::open(&dir).map_err(|e| ExperimentError::Io {
             path: dir.clone(),
             source: std::io::Error::other(e.to_string()),
