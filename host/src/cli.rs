@@ -1,8 +1,9 @@
 //! The `homie` command line.
 
-use crate::experiment::{Experiment, ExperimentError, TrialReport};
+use crate::experiment::{Experiment, ExperimentError, RunObserver, TrialReport};
 use clap::{Parser, Subcommand};
 use homie_metrics::{TrialScore, render_table};
+use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 
 /// homie: an EMMOE-style benchmark host for embodied mobile manipulation.
@@ -174,13 +175,13 @@ fn play(
             .ok_or_else(|| CliError::Input("the configuration has no tasks".to_string()))?,
     };
     experiment.tasks = vec![chosen];
-    let file = &mut experiment.config.file;
-    file.planner.name = toml::Spanned::new(0..0, crate::plugins::interactive::NAME.to_string());
-    file.planner.options.clear();
-    file.experiment.trials = toml::Spanned::new(0..0, 1);
-    file.experiment.workers = 1;
-    let directory = out.unwrap_or_else(|| experiment.config.output.join("play"));
-    let summary = experiment.run(&directory, false, |_, _| {})?;
+    experiment.config = experiment
+        .config
+        .with_planner(crate::plugins::interactive::NAME, Default::default())
+        .with_trials(1)
+        .with_workers(1);
+    let directory = out.unwrap_or_else(|| experiment.config.output().join("play"));
+    let summary = experiment.run(&directory, &mut crate::experiment::Silent)?;
     let lines: Vec<String> = summary.trials.iter().map(trial_line).collect();
     Ok(format!(
         "\n{}\nrun directory: {}\n",
@@ -192,13 +193,13 @@ fn play(
 fn bench(config: &std::path::Path, repeat: u32, workers: Option<u32>) -> Result<String, CliError> {
     let mut experiment = Experiment::load(config)?;
     if let Some(workers) = workers {
-        experiment.config.file.experiment.workers = workers;
+        experiment.config = experiment.config.with_workers(workers);
     }
     let mut runs = Vec::new();
     for run in 0..repeat.max(1) {
         let directory =
             std::env::temp_dir().join(format!("homie-bench-{}-{run}", std::process::id()));
-        let summary = experiment.run(&directory, false, |_, _| {});
+        let summary = experiment.run(&directory, &mut crate::experiment::Silent);
         let _ = std::fs::remove_dir_all(&directory);
         let summary = summary?;
         let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
@@ -245,7 +246,10 @@ fn validate(
     let mut text = report.render();
     let mut passed = report.passed();
     if solve && passed {
-        let results = crate::validate::solve::solve(report.loaded.clone(), seed, out, !quiet)?;
+        let mut progress = Progress::new(!quiet);
+        progress.print_trials = false;
+        let results =
+            crate::validate::solve::solve(report.loaded.clone(), seed, out, &mut progress)?;
         let unsolved: Vec<String> = results
             .iter()
             .filter(|r| r.successes < NEEDED)
@@ -433,7 +437,7 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
     if let Some(path) = config {
         let config =
             crate::experiment::config::load(path).map_err(|e| CliError::Input(e.to_string()))?;
-        for (name, spec) in &config.plugins {
+        for (name, spec) in config.plugins() {
             let transport = spec.transport.kind();
             let described = spec
                 .open(None)
@@ -493,10 +497,63 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Source(_)
             | ExperimentError::Plugin(_)
             | ExperimentError::NoTasks(_) => CliError::Input(error.to_string()),
-            ExperimentError::Io { .. } | ExperimentError::Worker(_) => {
-                CliError::Run(error.to_string())
+            ExperimentError::RunDir(_)
+            | ExperimentError::Cache { .. }
+            | ExperimentError::Worker(_) => CliError::Run(error.to_string()),
+        }
+    }
+}
+
+/// Progress on the terminal: a bar (when drawn) and one line per finished trial.
+struct Progress {
+    bar: ProgressBar,
+    /// Print a line per trial (above the bar when one is drawn).
+    print_trials: bool,
+}
+
+impl Progress {
+    /// Progress with a bar when `bar` is set (else a line per trial only).
+    fn new(bar: bool) -> Progress {
+        let bar = if bar {
+            ProgressBar::new(0)
+        } else {
+            ProgressBar::hidden()
+        };
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} trials  {elapsed_precise} (eta {eta})  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Progress {
+            bar,
+            print_trials: true,
+        }
+    }
+}
+
+impl RunObserver for Progress {
+    fn started(&mut self, trials: usize) {
+        self.bar.set_length(trials as u64);
+    }
+
+    fn trial_finished(&mut self, report: &TrialReport) {
+        let record = &report.record;
+        self.bar
+            .set_message(format!("{} #{}", record.task_id, record.trial + 1));
+        if self.print_trials {
+            let line = trial_line(report);
+            if self.bar.is_hidden() {
+                println!("{line}");
+            } else {
+                self.bar.println(line);
             }
         }
+        self.bar.inc(1);
+    }
+
+    fn finished(&mut self) {
+        self.bar.finish_and_clear();
     }
 }
 
@@ -547,14 +604,7 @@ pub fn run(cli: Cli) -> Result<String, CliError> {
             let mut experiment = Experiment::load(&config)?;
             experiment.response_cache = !no_cache;
             let directory = out.unwrap_or_else(|| experiment.default_directory());
-            let summary = experiment.run(&directory, !quiet, |report, bar| {
-                let line = trial_line(report);
-                if bar.is_hidden() {
-                    println!("{line}");
-                } else {
-                    bar.println(line);
-                }
-            })?;
+            let summary = experiment.run(&directory, &mut Progress::new(!quiet))?;
             let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
             let seconds = summary.seconds.max(1e-9);
             let cache = summary.llm_cache.map_or(String::new(), |c| {

@@ -9,6 +9,7 @@ pub mod emmoe;
 pub mod experiment;
 pub mod goals;
 pub mod ground;
+pub mod journal;
 pub mod observe;
 pub mod pipeline;
 pub mod plugins;

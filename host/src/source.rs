@@ -119,7 +119,7 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
 }
 
 /// The first `backticked` word of a message (toml names fields that way).
-fn backticked(message: &str) -> Option<String> {
+pub(crate) fn backticked(message: &str) -> Option<String> {
     let start = message.find('`')? + 1;
     let len = message[start..].find('`')?;
     Some(message[start..start + len].to_string())

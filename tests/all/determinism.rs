@@ -1,6 +1,6 @@
 //! The same task, seed and plugins give byte-identical journals.
 
-use homie::experiment::journal_bytes;
+use homie::journal;
 use homie::trial::{TrialSettings, TrialSpec, run_trial};
 use homie_planners::OraclePlanner;
 use homie_plugin_api::RobotSpec;
@@ -15,7 +15,7 @@ fn journal(seed: u64) -> Vec<u8> {
         settings: TrialSettings::default(),
     };
     let output = run_trial(&spec, &mut OraclePlanner::new(), &mut builtin_skills());
-    journal_bytes(&output.journal)
+    journal::to_bytes(&output.journal).expect("encodes")
 }
 
 #[test]
@@ -47,7 +47,7 @@ fn journals(dir: &std::path::Path) -> std::collections::BTreeMap<String, Vec<u8>
 #[test]
 fn parallel_trials_give_the_same_results_as_a_sequential_run() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let mut experiment = homie_tests::experiment_config(
+    let experiment = homie_tests::experiment_config(
         dir.path(),
         "oracle",
         &["t001", "t002", "t004", "t010"],
@@ -55,11 +55,14 @@ fn parallel_trials_give_the_same_results_as_a_sequential_run() {
         "",
     )
     .expect("loads");
-    let mut run = |workers: u32, name: &str| {
-        experiment.config.file.experiment.workers = workers;
+    let run = |workers: u32, name: &str| {
+        let mut experiment = experiment.clone();
+        experiment.config = experiment.config.with_workers(workers);
         assert_eq!(experiment.workers(), workers as usize);
         let out = dir.path().join(name);
-        experiment.run(&out, false, |_, _| {}).expect("runs");
+        experiment
+            .run(&out, &mut homie::experiment::Silent)
+            .expect("runs");
         out
     };
     let sequential = run(1, "sequential");

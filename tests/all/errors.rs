@@ -1,7 +1,8 @@
 //! Every error code of the pipeline, triggered by a scripted planner on the bundled apartment,
 //! with its exact feedback sentence.
 
-use homie::trial::{EndReason, JournalLine, TrialOutput, TrialSettings};
+use homie::journal::{EndReason, JournalLine};
+use homie::trial::{TrialOutput, TrialSettings};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::{
     API_VERSION, Action, GripperCommand, PluginError, Skill, SkillCommand, SkillInfo,
@@ -202,6 +203,45 @@ fn l1_hand_full_and_l3_put_into_closed_fridge() {
         ErrorCode::L1,
         "Unable to open, the hand is full",
     );
+    // A rejected subtask keeps what its names resolved to, which its scored step counts by.
+    let grounding = all[3]
+        .grounding
+        .as_ref()
+        .expect("names of the rejected put");
+    assert_eq!(grounding.target.as_deref(), Some("remote"));
+    assert!(grounding.place.is_some(), "{grounding:?}");
+    assert_eq!(output.record.steps[3].place, grounding.place);
+}
+
+/// The scored record is derived from the journal: read back from its bytes, the journal gives
+/// the record it carries, whatever happened in the rounds (format failures, rejections,
+/// executions, the planner's End).
+#[test]
+fn the_record_is_derived_from_the_journal_alone() {
+    let output = run(&[
+        "Subtask: nonsense",
+        "[Go to, remote]",
+        "[Pick, unicorn]",
+        "[Pick, remote]",
+        "[Pick, book]",
+        "[Put, remote, fridge]",
+        "[End]",
+    ]);
+    assert!(
+        output.record.errors.len() >= 3,
+        "{:?}",
+        output.record.errors
+    );
+    let bytes = homie::journal::to_bytes(&output.journal).expect("encodes");
+    let text = String::from_utf8(bytes).expect("utf-8");
+    let read = homie::journal::from_text(&text).expect("decodes");
+    assert_eq!(read, output.journal);
+    let derived = homie::journal::record::of_journal(&bundled_task("t001"), &read);
+    assert_eq!(derived.as_ref(), Some(&output.record));
+    match output.journal.last() {
+        Some(JournalLine::End { record, .. }) => assert_eq!(record.as_ref(), &output.record),
+        other => panic!("no end line: {other:?}"),
+    }
 }
 
 #[test]

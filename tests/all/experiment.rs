@@ -16,7 +16,9 @@ fn the_bundled_suite_validates_and_the_oracle_solves_every_task() {
     assert!(report.passed(), "{}", report.render());
     let suite: Vec<_> = report.loaded[..100].to_vec();
     let dir = tempfile::tempdir().expect("tempdir");
-    let results = homie::validate::solve::solve(suite, 2025, dir.path(), false).expect("runs");
+    let results =
+        homie::validate::solve::solve(suite, 2025, dir.path(), &mut homie::experiment::Silent)
+            .expect("runs");
     assert_eq!(results.len(), 100);
     let unsolved: Vec<_> = results
         .iter()

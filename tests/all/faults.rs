@@ -1,8 +1,8 @@
 //! Faulty plugins are contained: a panicking or failing skill fails its subtask with a recorded
 //! reason, a panicking or failing planner ends its trial as aborted, and the loop goes on.
 
-use homie::pipeline::execute::AttemptEnd;
-use homie::trial::{EndReason, JournalLine, TrialSpec, run_trial};
+use homie::journal::{AttemptEnd, EndReason, JournalLine};
+use homie::trial::{TrialSpec, run_trial};
 use homie_metrics::score;
 use homie_plugin_api::{
     API_VERSION, Action, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, RobotSpec,

@@ -128,7 +128,9 @@ fn the_run_directory_keeps_each_trials_pictures() {
     let extra = "[images]\nviews = true\nsize = 48\n";
     let experiment = experiment_config(dir.path(), "oracle", &["t001"], 1, extra).expect("loads");
     let run = dir.path().join("run");
-    let summary = experiment.run(&run, false, |_, _| {}).expect("runs");
+    let summary = experiment
+        .run(&run, &mut homie::experiment::Silent)
+        .expect("runs");
     let rounds = summary.trials[0].record.rounds_used as usize;
     let names = files(&run.join("images/t001-1"));
     assert_eq!(names.len(), 4 * rounds + 1, "{names:?}");
@@ -150,7 +152,7 @@ fn the_run_directory_keeps_each_trials_pictures() {
     )
     .expect("loads");
     experiment
-        .run(&quiet.join("run"), false, |_, _| {})
+        .run(&quiet.join("run"), &mut homie::experiment::Silent)
         .expect("runs");
     assert!(!quiet.join("run/images").exists(), "no pictures asked for");
 }

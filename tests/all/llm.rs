@@ -5,7 +5,7 @@
 //! journals without the server, and a run without the cache against the stopped server records
 //! why each trial ended.
 
-use homie::trial::JournalLine;
+use homie::journal::JournalLine;
 use homie_metrics::ErrorCode;
 use homie_tests::experiment_config;
 use homie_tests::llm_server::LlmServer;
@@ -49,7 +49,7 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
     let experiment =
         experiment_config(dir.path(), "llm", &["t001", "t002"], 1, &extra).expect("config loads");
     let first = experiment
-        .run(&dir.path().join("first"), false, |_, _| {})
+        .run(&dir.path().join("first"), &mut homie::experiment::Silent)
         .expect("the run completes");
     assert_eq!(first.trials.len(), 2);
 
@@ -122,7 +122,7 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
     // The server is gone: the rerun is answered from the cache alone.
     server.stop();
     let second = experiment
-        .run(&dir.path().join("second"), false, |_, _| {})
+        .run(&dir.path().join("second"), &mut homie::experiment::Silent)
         .expect("the cached rerun completes");
     assert_eq!(
         second.llm_cache.map(|c| (c.hits, c.misses)),
@@ -140,7 +140,7 @@ fn a_real_model_plans_two_tasks_and_a_cached_rerun_needs_no_server() {
     let mut uncached = experiment.clone();
     uncached.response_cache = false;
     let third = uncached
-        .run(&dir.path().join("third"), false, |_, _| {})
+        .run(&dir.path().join("third"), &mut homie::experiment::Silent)
         .expect("a run against a dead endpoint still completes");
     assert_eq!(third.llm_cache, None);
     assert_eq!(third.trials.len(), 2);
@@ -161,7 +161,7 @@ fn llm_trials_run_as_many_at_once_as_the_endpoint_is_given() {
         "llm.concurrency, whatever the cores"
     );
     let mut experiment = experiment;
-    experiment.config.file.experiment.workers = 2;
+    experiment.config = experiment.config.with_workers(2);
     assert_eq!(
         experiment.workers(),
         2,

@@ -4,6 +4,7 @@ mod determinism;
 mod errors;
 mod experiment;
 mod faults;
+mod golden;
 mod images;
 mod llm;
 mod native;

@@ -33,7 +33,7 @@ fn run(experiment: &Experiment, dir: &Path) -> RunSummary {
 
 /// The error of a run that must be refused at load.
 fn load_error(experiment: &Experiment, dir: &Path) -> String {
-    match experiment.run(&dir.join("run"), false, |_, _| {}) {
+    match experiment.run(&dir.join("run"), &mut homie::experiment::Silent) {
         Err(error) => error.to_string(),
         Ok(_) => panic!("the plugin was accepted"),
     }
@@ -176,7 +176,7 @@ fn native_plugins_describe_their_role_version_api_and_actions() {
     );
     let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
     let describe = |name: &str| {
-        experiment.config.plugins[name]
+        experiment.config.plugins()[name]
             .open(None)
             .expect("opens")
             .describe()

@@ -139,7 +139,7 @@ fn incompatible_plugins_are_refused_at_load_with_a_clear_error() {
             &plugin("bad", &fixture(name), ""),
         )
         .expect("loads");
-        let error = match experiment.run(&dir.path().join("run"), false, |_, _| {}) {
+        let error = match experiment.run(&dir.path().join("run"), &mut homie::experiment::Silent) {
             Err(error) => error.to_string(),
             Ok(_) => panic!("{name} was accepted"),
         };

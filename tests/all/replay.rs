@@ -77,7 +77,7 @@ fn a_missing_or_exhausted_recording_ends_the_trial_with_its_reason() {
 fn replay_needs_its_run_option() {
     let dir = tempfile::tempdir().expect("tempdir");
     let experiment = experiment_config(dir.path(), "replay", &["t001"], 1, "").expect("loads");
-    let error = match experiment.run(&dir.path().join("run"), false, |_, _| {}) {
+    let error = match experiment.run(&dir.path().join("run"), &mut homie::experiment::Silent) {
         Err(error) => error.to_string(),
         Ok(_) => panic!("replay without a run was accepted"),
     };

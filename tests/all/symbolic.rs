@@ -2,8 +2,8 @@
 //! it should, every trial ends with its own End, runs are reproducible, and failed skills are
 //! re-planned.
 
-use homie::experiment::journal_bytes;
-use homie::trial::{JournalLine, TrialOutput, TrialSettings, TrialSpec, run_trial};
+use homie::journal::{self, JournalLine};
+use homie::trial::{TrialOutput, TrialSettings, TrialSpec, run_trial};
 use homie_metrics::TrialScore;
 use homie_planners::SymbolicPlanner;
 use homie_plugin_api::{
@@ -99,8 +99,10 @@ fn the_planner_gets_goals_and_rooms_but_no_keypaths() {
 
 #[test]
 fn symbolic_runs_are_reproducible() {
-    let first = journal_bytes(&trial("t010", 42, &mut builtin_skills()).journal);
-    let second = journal_bytes(&trial("t010", 42, &mut builtin_skills()).journal);
+    let first =
+        journal::to_bytes(&trial("t010", 42, &mut builtin_skills()).journal).expect("encodes");
+    let second =
+        journal::to_bytes(&trial("t010", 42, &mut builtin_skills()).journal).expect("encodes");
     assert!(!first.is_empty());
     assert_eq!(first, second);
 }

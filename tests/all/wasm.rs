@@ -171,7 +171,7 @@ fn a_component_of_another_api_version_is_refused_at_load() {
         plugin("old", &guests().wrong_api, "")
     );
     let experiment = experiment(dir.path(), "oracle", &["t001"], &extra).expect("loads");
-    let error = match experiment.run(&dir.path().join("run"), false, |_, _| {}) {
+    let error = match experiment.run(&dir.path().join("run"), &mut homie::experiment::Silent) {
         Err(error) => error.to_string(),
         Ok(_) => panic!("the component was accepted"),
     };

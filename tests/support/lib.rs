@@ -3,9 +3,10 @@
 
 pub mod llm_server;
 
+use homie::journal::{JournalLine, RoundRecord};
 use homie::plugins::SkillSet;
 use homie::task::{self, Task};
-use homie::trial::{JournalLine, RoundRecord, TrialOutput, TrialSettings, TrialSpec, run_trial};
+use homie::trial::{TrialOutput, TrialSettings, TrialSpec, run_trial};
 use homie_planners::ScriptedPlanner;
 use homie_plugin_api::{Action, RobotSpec, Skill};
 use std::collections::BTreeMap;
@@ -142,7 +143,7 @@ pub fn execute_direct(
     world: &mut homie::world::World,
     skills: &mut SkillSet,
     subtask: homie_plugin_api::Subtask,
-) -> homie::pipeline::execute::Execution {
+) -> homie::journal::Execution {
     use homie::pipeline::checks::Grounded;
     use homie::pipeline::execute::{ExecutionLimits, execute};
     let target = subtask.target.as_deref().map(|n| entity(world, n));
@@ -194,7 +195,7 @@ pub fn run_experiment(
     dir: &Path,
 ) -> homie::experiment::RunSummary {
     experiment
-        .run(&dir.join("run"), false, |_, _| {})
+        .run(&dir.join("run"), &mut homie::experiment::Silent)
         .expect("run completes")
 }
 

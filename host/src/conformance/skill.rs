@@ -3,8 +3,9 @@
 use super::measure::{Recording, episodes, latency_check};
 use super::{Budgets, Check, Report, micro_scene};
 use crate::ground::resolve;
+use crate::journal::{AttemptEnd, Execution};
 use crate::pipeline::checks::Grounded;
-use crate::pipeline::execute::{AttemptEnd, Execution, ExecutionLimits, execute};
+use crate::pipeline::execute::{ExecutionLimits, execute};
 use crate::plugins::guarded;
 use crate::scene::Scene;
 use crate::world::World;

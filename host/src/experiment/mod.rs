@@ -1,38 +1,36 @@
-//! Experiments: a configuration ([`config`]) run over its tasks and trials, written into a run
-//! directory with one journal per trial and the metrics.
-//!
-//! Run directory layout:
-//! - `config.toml`: the configuration as resolved (defaults filled in);
-//! - `manifest.json`: host version, planner, skills, the plugins from outside the host with the
-//!   sha256 of their files, tasks, seeds;
-//! - `journals/<task>-<trial>.jsonl`: one journal per trial (written whole, then renamed into
-//!   place, so a journal is either complete or absent);
-//! - `images/<task>-<trial>/`: the trial's pictures (`[images]`): `top-down.png`, and with
-//!   `views = true` the head camera's views of each round, `round-NN-<direction>.png`;
-//! - `trials.json`: the scored record of every trial;
-//! - `metrics.json`: the metrics report;
-//! - `timings.json`: wall-clock and physics figures (kept out of the journals, which are
-//!   byte-identical across runs of the same config).
+//! Experiments: a configuration ([`config`]) run over its tasks and trials. The trials are
+//! scheduled over workers ([`schedule`]), each committed into the run directory as it finishes
+//! ([`run_dir`], which also describes the layout), and the run is scored from the committed
+//! trials' records, which their journals carry. Progress goes to a [`RunObserver`].
 
 pub mod config;
+mod load;
+mod manifest;
+pub mod observer;
+pub mod run_dir;
+mod schedule;
 
+pub use config::Config;
+pub use load::{load_planner, load_skills};
+pub use observer::{RunObserver, Silent};
+pub use run_dir::{RunDirError, RunDirectory};
+
+use crate::plugins::PluginError;
 use crate::plugins::spec::Fingerprint;
-use crate::plugins::{PluginError, SkillSet, builtin_planner};
 use crate::source::SourceError;
 use crate::task::{self, Task};
-use crate::trial::{JournalLine, TrialOutput, TrialSpec, run_trial};
-use homie_llm::{LlmPlanner, ResponseCache};
+use crate::trial::TrialSpec;
+use homie_llm::ResponseCache;
 use homie_metrics::{MetricsReport, TrialRecord, score};
-use homie_plugin_api::{Planner, RobotSpec, Skill};
-use indicatif::{ProgressBar, ProgressStyle};
+use homie_plugin_api::RobotSpec;
+use manifest::Manifest;
+use schedule::{Finished, Worker};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
-use std::collections::BTreeMap;
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
-
-pub use config::Config;
 
 /// Why an experiment could not run.
 #[derive(Debug, thiserror::Error)]
@@ -44,12 +42,15 @@ pub enum ExperimentError {
     #[error("{0}")]
     Plugin(#[from] PluginError),
     /// The run directory could not be written.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The path.
+    #[error(transparent)]
+    RunDir(#[from] RunDirError),
+    /// The `llm` planner's response cache could not be opened.
+    #[error("cannot open the response cache {}: {message}", path.display())]
+    Cache {
+        /// Its directory.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// What went wrong.
+        message: String,
     },
     /// A trial worker failed outside the trial loop's own containment.
     #[error("{0}")]
@@ -101,7 +102,7 @@ pub struct TrialReport {
 pub struct RunSummary {
     /// The run directory.
     pub directory: PathBuf,
-    /// Every trial.
+    /// Every trial, in task and trial order.
     pub trials: Vec<TrialReport>,
     /// The metrics.
     pub metrics: MetricsReport,
@@ -120,31 +121,9 @@ pub struct CacheCounts {
     pub misses: u64,
 }
 
-#[derive(Serialize)]
-struct Manifest<'a> {
-    host_version: &'a str,
-    api_version: String,
-    experiment: &'a str,
-    planner: &'a str,
-    skills: Vec<String>,
-    seed: u64,
-    trials_per_task: u32,
-    /// Trials run at once (each worker with its own planner and skills).
-    workers: usize,
-    /// The plugins from outside the host this run used, with the sha256 of their files.
-    plugins: Vec<Fingerprint>,
-    tasks: Vec<ManifestTask<'a>>,
-}
-
-#[derive(Serialize)]
-struct ManifestTask<'a> {
-    id: &'a str,
-    scene: &'a str,
-    file: String,
-    seeds: Vec<u64>,
-}
-
-#[derive(Serialize)]
+/// `timings.json`: wall-clock and physics figures, kept out of the journals (which are
+/// byte-identical across runs of the same configuration).
+#[derive(Debug, Serialize)]
 struct Timings {
     seconds: f64,
     trials: Vec<TrialTiming>,
@@ -155,7 +134,8 @@ struct Timings {
     llm_cache: Option<CacheCounts>,
 }
 
-#[derive(Serialize)]
+/// One trial's figures in `timings.json`.
+#[derive(Debug, Serialize)]
 struct TrialTiming {
     task: String,
     trial: u32,
@@ -164,135 +144,34 @@ struct TrialTiming {
     physics_seconds: f64,
 }
 
-fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExperimentError + '_ {
-    move |source| ExperimentError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// Writes a file whole: to a temporary name first, then renamed into place.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExperimentError> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).map_err(io_error(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io_error(path))
-}
-
-fn json<T: Serialize>(value: &T) -> Vec<u8> {
-    let mut bytes = serde_json::to_vec_pretty(value).unwrap_or_default();
-    bytes.push(b'\n');
-    bytes
-}
-
-/// The journal as JSON lines.
-pub fn journal_bytes(journal: &[JournalLine]) -> Vec<u8> {
-    let mut bytes = Vec::new();
-    for line in journal {
-        if let Ok(mut text) = serde_json::to_vec(line) {
-            bytes.append(&mut text);
-            bytes.push(b'\n');
+impl Timings {
+    fn of(summary: &RunSummary) -> Timings {
+        let reports = &summary.trials;
+        Timings {
+            seconds: summary.seconds,
+            trials: reports
+                .iter()
+                .map(|r| TrialTiming {
+                    task: r.record.task_id.clone(),
+                    trial: r.record.trial + 1,
+                    seconds: r.seconds,
+                    physics_steps: r.physics_steps,
+                    physics_seconds: r.physics_seconds,
+                })
+                .collect(),
+            physics_steps: reports.iter().map(|r| r.physics_steps).sum(),
+            physics_seconds: reports.iter().map(|r| r.physics_seconds).sum(),
+            llm_cache: summary.llm_cache,
         }
     }
-    bytes
-}
-
-/// The planner a configuration names: built-in, or a `[plugins.*]` entry. The `llm` planner
-/// records its answers in `llm_cache` when one is given.
-pub fn load_planner(
-    config: &Config,
-    llm_cache: Option<&Arc<ResponseCache>>,
-) -> Result<Box<dyn Planner>, PluginError> {
-    let name = config.file.planner.name.get_ref();
-    if let Some(spec) = config.plugin(name) {
-        return spec.open_planner();
-    }
-    if let Some(settings) = &config.llm {
-        let planner = LlmPlanner::new(settings.clone(), llm_cache.cloned())
-            .map_err(|e| PluginError::Planner(format!("llm: {e}")))?;
-        return Ok(Box::new(planner));
-    }
-    builtin_planner(&name.to_lowercase(), &config.planner_options())
-}
-
-/// The skills a configuration binds to the actions: built-in, or `[plugins.*]` entries.
-pub fn load_skills(config: &Config) -> Result<SkillSet, PluginError> {
-    let bindings = config.file.skills.bindings();
-    let mut skills: Vec<Box<dyn Skill>> = Vec::new();
-    let mut names: BTreeMap<String, String> = BTreeMap::new();
-    for name in bindings.values() {
-        if names.contains_key(name) {
-            continue;
-        }
-        let skill: Box<dyn Skill> = match config.plugin(name) {
-            Some(spec) => spec.open_skill()?,
-            None => homie_skills::builtin_skill(name).ok_or_else(|| PluginError::UnknownSkill {
-                name: name.clone(),
-                known: homie_skills::SKILL_NAMES.join(", "),
-            })?,
-        };
-        let info_name =
-            crate::plugins::guarded(|| skill.info().name).map_err(PluginError::Skill)?;
-        names.insert(name.clone(), info_name);
-        skills.push(skill);
-    }
-    let resolved = bindings
-        .into_iter()
-        .map(|(action, name)| {
-            let skill = names.get(&name).cloned().unwrap_or(name);
-            (action, skill)
-        })
-        .collect();
-    SkillSet::new(skills, &resolved)
 }
 
 impl Experiment {
-    /// How many trials run at once: `experiment.workers`, or when 0 every available core (for
-    /// the `llm` planner, whose trials mostly wait on the endpoint: `llm.concurrency`).
-    pub fn workers(&self) -> usize {
-        match (self.config.file.experiment.workers, &self.config.llm) {
-            (0, Some(llm)) => llm.concurrency.max(1) as usize,
-            (0, _) => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            (n, _) => n as usize,
-        }
-    }
-
-    /// Where the `llm` planner's response cache lives: `<experiment.output>/.llm-cache`.
-    pub fn llm_cache_dir(&self) -> PathBuf {
-        self.config.output.join(".llm-cache")
-    }
-
-    /// The `llm` planner's response cache, unless the experiment does not use the `llm` planner
-    /// or [`Experiment::response_cache`] is off.
-    fn llm_cache(&self) -> Result<Option<Arc<ResponseCache>>, ExperimentError> {
-        if !self.response_cache || self.config.llm.is_none() {
-            return Ok(None);
-        }
-        let dir = self.llm_cache_dir();
-        let cache = ResponseCache::open(&dir).map_err(|e| ExperimentError::Io {
-            path: dir.clone(),
-            source: std::io::Error::other(e.to_string()),
-        })?;
-        Ok(Some(Arc::new(cache)))
-    }
-
-    /// Fingerprints of the `[plugins.*]` entries the planner and skill bindings use.
-    fn used_plugins(&self) -> Vec<Fingerprint> {
-        let file = &self.config.file;
-        let used: std::collections::BTreeSet<String> =
-            std::iter::once(file.planner.name.get_ref().clone())
-                .chain(file.skills.bindings().into_values())
-                .collect();
-        used.iter()
-            .filter_map(|name| self.config.plugin(name))
-            .map(|spec| spec.fingerprint())
-            .collect()
-    }
-
     /// Loads a configuration and its tasks.
     pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
         let config = config::load(path)?;
-        let mut tasks = task::load_all(&config.task_paths)?;
-        let only = &config.file.experiment.only;
+        let mut tasks = task::load_all(config.task_paths())?;
+        let only = config.only();
         if !only.is_empty() {
             tasks.retain(|t| only.contains(&t.id));
         }
@@ -306,25 +185,30 @@ impl Experiment {
         })
     }
 
-    /// The run directory: `<output>/<experiment name>`.
-    pub fn default_directory(&self) -> PathBuf {
-        self.config.output.join(&self.config.file.experiment.name)
+    /// How many trials run at once: `experiment.workers`, or when 0 every available core (for
+    /// the `llm` planner, whose trials mostly wait on the endpoint: `llm.concurrency`).
+    pub fn workers(&self) -> usize {
+        match (self.config.workers(), self.config.llm()) {
+            (0, Some(llm)) => llm.concurrency.max(1) as usize,
+            (0, _) => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            (n, _) => n as usize,
+        }
     }
 
-    /// Runs every trial of every task, writing the run directory. `on_trial` is called after
-    /// each trial (for printing); a progress bar is drawn when `progress` is set.
-    pub fn run(
-        &self,
-        directory: &Path,
-        progress: bool,
-        mut on_trial: impl FnMut(&TrialReport, &ProgressBar),
-    ) -> Result<RunSummary, ExperimentError> {
-        let started = Instant::now();
-        let file = &self.config.file;
-        let trials = *file.experiment.trials.get_ref();
-        let seed = file.experiment.seed;
-        let specs: Vec<TrialSpec> = self
-            .tasks
+    /// Where the `llm` planner's response cache lives: `<experiment.output>/.llm-cache`.
+    pub fn llm_cache_dir(&self) -> PathBuf {
+        self.config.output().join(".llm-cache")
+    }
+
+    /// The run directory: `<output>/<experiment name>`.
+    pub fn default_directory(&self) -> PathBuf {
+        self.config.output().join(self.config.name())
+    }
+
+    /// The specs of every trial of every task, in task and trial order.
+    pub fn trial_specs(&self) -> Vec<TrialSpec> {
+        let (trials, seed) = (self.config.trials(), self.config.seed());
+        self.tasks
             .iter()
             .flat_map(|task| {
                 (0..trials).map(move |trial| TrialSpec {
@@ -332,162 +216,128 @@ impl Experiment {
                     trial,
                     seed: trial_seed(seed, &task.id, trial),
                     robot: RobotSpec::default(),
-                    settings: self.config.settings.clone(),
+                    settings: self.config.settings().clone(),
                 })
             })
-            .collect();
-        let workers = self.workers().clamp(1, specs.len().max(1));
-        // Every worker drives its own planner and skills (and builds one World per trial), so
-        // a trial's outcome depends only on its spec: the same as a sequential run.
+            .collect()
+    }
+
+    /// Runs every trial of every task into the run directory `directory`, telling `observer`
+    /// how it goes, then scores the run and writes the scores.
+    pub fn run(
+        &self,
+        directory: &Path,
+        observer: &mut dyn RunObserver,
+    ) -> Result<RunSummary, ExperimentError> {
+        let started = Instant::now();
+        let specs = self.trial_specs();
         let llm_cache = self.llm_cache()?;
-        let mut sets = Vec::with_capacity(workers);
-        for _ in 0..workers {
-            sets.push((
-                load_planner(&self.config, llm_cache.as_ref())?,
-                load_skills(&self.config)?,
-            ));
-        }
-        let planner_name = file.planner.name.get_ref().clone();
-        let journals = directory.join("journals");
-        std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
-        let images = directory.join("images");
-
-        let resolved = toml::to_string_pretty(file).unwrap_or_default();
-        write_atomic(&directory.join("config.toml"), resolved.as_bytes())?;
-        let manifest = Manifest {
-            host_version: env!("CARGO_PKG_VERSION"),
-            api_version: homie_plugin_api::API_VERSION.to_string(),
-            experiment: &file.experiment.name,
-            planner: &planner_name,
-            skills: sets[0].1.models().into_iter().map(|m| m.name).collect(),
-            seed,
-            trials_per_task: trials,
-            workers,
-            plugins: self.used_plugins(),
-            tasks: self
-                .tasks
-                .iter()
-                .map(|t| ManifestTask {
-                    id: &t.id,
-                    scene: &t.scene.name,
-                    file: t.file.display().to_string(),
-                    seeds: (0..trials).map(|k| trial_seed(seed, &t.id, k)).collect(),
-                })
-                .collect(),
-        };
-        write_atomic(&directory.join("manifest.json"), &json(&manifest))?;
-
-        let bar = if progress {
-            ProgressBar::new(specs.len() as u64)
-        } else {
-            ProgressBar::hidden()
-        };
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} trials  {elapsed_precise} (eta {eta})  {msg}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
+        let workers = self.load_workers(specs.len(), llm_cache.as_ref())?;
+        let run = RunDirectory::create(directory)?;
+        self.write_setup(&run, &workers)?;
+        observer.started(specs.len());
         let mut slots: Vec<Option<TrialReport>> = vec![None; specs.len()];
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let (sender, receiver) = std::sync::mpsc::channel::<(usize, TrialReport)>();
-        let outcome = std::thread::scope(|scope| -> Result<(), ExperimentError> {
-            let mut handles = Vec::new();
-            for (mut planner, mut skills) in sets {
-                let sender = sender.clone();
-                let (specs, next, journals, images) = (&specs, &next, &journals, &images);
-                handles.push(scope.spawn(move || -> Result<(), ExperimentError> {
-                    loop {
-                        let index = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                        let Some(spec) = specs.get(index) else {
-                            return Ok(());
-                        };
-                        let trial_started = Instant::now();
-                        let output: TrialOutput = run_trial(spec, planner.as_mut(), &mut skills);
-                        let path =
-                            journals.join(format!("{}-{}.jsonl", spec.task.id, spec.trial + 1));
-                        write_atomic(&path, &journal_bytes(&output.journal))?;
-                        if !output.pictures.is_empty() {
-                            let folder =
-                                images.join(format!("{}-{}", spec.task.id, spec.trial + 1));
-                            std::fs::create_dir_all(&folder).map_err(io_error(&folder))?;
-                            for picture in &output.pictures {
-                                write_atomic(&folder.join(&picture.name), &picture.png)?;
-                            }
-                        }
-                        let report = TrialReport {
-                            record: output.record,
-                            seconds: trial_started.elapsed().as_secs_f64(),
-                            physics_steps: output.physics_steps,
-                            physics_seconds: output.physics_nanos as f64 * 1e-9,
-                        };
-                        tracing::info!(task = %spec.task.id, trial = spec.trial + 1, seconds = report.seconds, "trial finished");
-                        if sender.send((index, report)).is_err() {
-                            return Ok(());
-                        }
-                    }
-                }));
-            }
-            drop(sender);
-            for (index, report) in receiver {
-                bar.set_message(format!(
-                    "{} #{}",
-                    report.record.task_id,
-                    report.record.trial + 1
-                ));
-                on_trial(&report, &bar);
-                bar.inc(1);
-                if let Some(slot) = slots.get_mut(index) {
+        let outcome = schedule::run_all(
+            &specs,
+            workers,
+            |spec, output| Ok(run.commit_trial(&spec.task.id, spec.trial, output)?),
+            |finished: Finished| {
+                let report = report_of(&finished);
+                observer.trial_finished(&report);
+                if let Some(slot) = slots.get_mut(finished.index) {
                     *slot = Some(report);
                 }
-            }
-            for handle in handles {
-                match handle.join() {
-                    Ok(result) => result?,
-                    Err(_) => {
-                        return Err(ExperimentError::Worker(
-                            "a trial worker panicked outside any plugin call".to_string(),
-                        ));
-                    }
-                }
-            }
-            Ok(())
-        });
+            },
+        );
+        observer.finished();
         outcome?;
-        let reports: Vec<TrialReport> = slots.into_iter().flatten().collect();
-        bar.finish_and_clear();
-        let records: Vec<TrialRecord> = reports.iter().map(|r| r.record.clone()).collect();
-        let metrics = score(&records);
-        write_atomic(&directory.join("trials.json"), &json(&records))?;
-        write_atomic(&directory.join("metrics.json"), &json(&metrics))?;
-        let seconds = started.elapsed().as_secs_f64();
-        let llm_cache = llm_cache.map(|cache| CacheCounts {
-            hits: cache.hits(),
-            misses: cache.misses(),
-        });
-        let timings = Timings {
-            seconds,
-            trials: reports
-                .iter()
-                .map(|r| TrialTiming {
-                    task: r.record.task_id.clone(),
-                    trial: r.record.trial + 1,
-                    seconds: r.seconds,
-                    physics_steps: r.physics_steps,
-                    physics_seconds: r.physics_seconds,
-                })
-                .collect(),
-            physics_steps: reports.iter().map(|r| r.physics_steps).sum(),
-            physics_seconds: reports.iter().map(|r| r.physics_seconds).sum(),
-            llm_cache,
-        };
-        write_atomic(&directory.join("timings.json"), &json(&timings))?;
-        Ok(RunSummary {
+        let trials: Vec<TrialReport> = slots.into_iter().flatten().collect();
+        let records: Vec<TrialRecord> = trials.iter().map(|r| r.record.clone()).collect();
+        let summary = RunSummary {
             directory: directory.to_path_buf(),
-            trials: reports,
-            metrics,
-            seconds,
-            llm_cache,
-        })
+            metrics: score(&records),
+            trials,
+            seconds: started.elapsed().as_secs_f64(),
+            llm_cache: llm_cache.map(|cache| CacheCounts {
+                hits: cache.hits(),
+                misses: cache.misses(),
+            }),
+        };
+        run.write_json("trials.json", &records)?;
+        run.write_json("metrics.json", &summary.metrics)?;
+        run.write_json("timings.json", &Timings::of(&summary))?;
+        Ok(summary)
+    }
+
+    /// One planner and skill set per worker, as many workers as [`Experiment::workers`] says
+    /// (at least one, at most one per trial).
+    fn load_workers(
+        &self,
+        trials: usize,
+        llm_cache: Option<&Arc<ResponseCache>>,
+    ) -> Result<Vec<Worker>, ExperimentError> {
+        let count = self.workers().clamp(1, trials.max(1));
+        (0..count)
+            .map(|_| {
+                Ok(Worker {
+                    planner: load_planner(&self.config, llm_cache)?,
+                    skills: load_skills(&self.config)?,
+                })
+            })
+            .collect()
+    }
+
+    /// Writes the resolved configuration and the manifest.
+    fn write_setup(&self, run: &RunDirectory, workers: &[Worker]) -> Result<(), ExperimentError> {
+        let config = self
+            .config
+            .resolved_toml()
+            .map_err(|e| RunDirError::Encode {
+                path: run.root().join("config.toml"),
+                message: e.to_string(),
+            })?;
+        run.write_config(&config)?;
+        let skills = workers
+            .first()
+            .map(|w| w.skills.models().into_iter().map(|m| m.name).collect())
+            .unwrap_or_default();
+        run.write_json("manifest.json", &Manifest::of(self, skills, workers.len()))?;
+        Ok(())
+    }
+
+    /// The `llm` planner's response cache, unless the experiment does not use the `llm` planner
+    /// or [`Experiment::response_cache`] is off.
+    fn llm_cache(&self) -> Result<Option<Arc<ResponseCache>>, ExperimentError> {
+        if !self.response_cache || self.config.llm().is_none() {
+            return Ok(None);
+        }
+        let dir = self.llm_cache_dir();
+        let cache = ResponseCache::open(&dir).map_err(|e| ExperimentError::Cache {
+            path: dir.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(Some(Arc::new(cache)))
+    }
+
+    /// Fingerprints of the `[plugins.*]` entries the planner and skill bindings use.
+    fn used_plugins(&self) -> Vec<Fingerprint> {
+        let used: BTreeSet<String> = std::iter::once(self.config.planner_name().to_string())
+            .chain(self.config.skill_bindings().into_values())
+            .collect();
+        used.iter()
+            .filter_map(|name| self.config.plugin(name))
+            .map(|spec| spec.fingerprint())
+            .collect()
+    }
+}
+
+/// The report of a finished trial.
+fn report_of(finished: &Finished) -> TrialReport {
+    let output = &finished.output;
+    TrialReport {
+        record: output.record.clone(),
+        seconds: finished.seconds,
+        physics_steps: output.physics_steps,
+        physics_seconds: output.physics_nanos as f64 * 1e-9,
     }
 }

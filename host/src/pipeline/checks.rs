@@ -3,6 +3,7 @@
 
 use super::feedback::sentence;
 use crate::ground::{normalize, resolve};
+use crate::journal::{GroundingRecord, Rejection};
 use crate::world::{EntityId, World};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::text::ParsedResponse;
@@ -40,15 +41,6 @@ pub struct Grounded {
     pub model: Option<String>,
 }
 
-/// Why a subtask was rejected before execution.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Rejection {
-    /// The error code.
-    pub code: ErrorCode,
-    /// The feedback sentence.
-    pub feedback: String,
-}
-
 fn reject(code: ErrorCode, action: &str, target: &str) -> Rejection {
     Rejection {
         code,
@@ -74,6 +66,38 @@ fn closed_container(world: &World, object: EntityId) -> Option<EntityId> {
         && entity.affordances.openable
         && world.is_open(furniture) == Some(false))
     .then_some(furniture)
+}
+
+/// The scene names a grounded subtask acts on.
+pub fn grounding_record(world: &World, grounded: &Grounded) -> GroundingRecord {
+    GroundingRecord {
+        target: grounded.target.map(|t| world.entity(t).name.clone()),
+        place: grounded.place.map(|p| world.entity(p).name.clone()),
+        model: grounded.model.clone(),
+    }
+}
+
+/// What the names of a rejected answer resolve to (`None` for a name that resolves to nothing),
+/// or `None` when the answer is no well-formed subtask.
+pub fn resolved_names(
+    world: &World,
+    parsed: &ParsedResponse,
+    models: &[ModelInfo],
+) -> Option<GroundingRecord> {
+    let subtask = parsed.subtask()?;
+    let name = |written: &Option<String>| {
+        let id = resolve(world, written.as_deref()?)?;
+        Some(world.entity(id).name.clone())
+    };
+    Some(GroundingRecord {
+        target: name(&subtask.target),
+        place: name(&subtask.place),
+        model: parsed
+            .model
+            .as_deref()
+            .and_then(|line| match_model(line, models))
+            .map(|model| model.name.clone()),
+    })
 }
 
 /// Runs the pre-execution checks on a parsed answer.

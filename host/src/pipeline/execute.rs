@@ -2,13 +2,15 @@
 //! after each, and the host's own verdict on the physical result.
 
 use super::checks::Grounded;
+use super::contained;
 use super::feedback::sentence;
 use super::verify::{Baseline, SuccessCriteria, verify};
+use crate::journal::{AttemptEnd, AttemptLog, Execution};
 use crate::plugins::guarded;
 use crate::world::{EntityId, World};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::{
-    Action, ArmCommand, GripperCommand, Skill, SkillCommand, SkillRequest, SkillStatus,
+    Action, ArmCommand, CONTROL_HZ, GripperCommand, Skill, SkillCommand, SkillRequest, SkillStatus,
 };
 use serde::{Deserialize, Serialize};
 
@@ -30,67 +32,18 @@ pub struct ExecutionLimits {
 }
 
 impl Default for ExecutionLimits {
+    /// EMMOE's limits: 3 attempts (1 for put), 60 s per navigation and 30 s per manipulation
+    /// attempt, 4 s to return the arm to rest, half a second of settling after a put.
     fn default() -> Self {
         ExecutionLimits {
             attempts: 3,
             put_attempts: 1,
-            navigation_ticks: 60 * 30,
-            manipulation_ticks: 30 * 30,
-            reset_ticks: 4 * 30,
-            settle_ticks: 15,
+            navigation_ticks: 60 * CONTROL_HZ,
+            manipulation_ticks: 30 * CONTROL_HZ,
+            reset_ticks: 4 * CONTROL_HZ,
+            settle_ticks: CONTROL_HZ / 2,
         }
     }
-}
-
-/// How one attempt ended, by the skill's account.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum AttemptEnd {
-    /// The skill reported done.
-    Done,
-    /// The skill reported failure.
-    Failed,
-    /// The time budget ran out.
-    Timeout,
-    /// The skill returned an error or panicked.
-    PluginError,
-}
-
-/// The record of one execution attempt.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AttemptLog {
-    /// Attempt number, from 1.
-    pub attempt: u32,
-    /// The skill that ran.
-    pub skill: String,
-    /// Control ticks the skill ran.
-    pub ticks: u32,
-    /// How it ended.
-    pub end: AttemptEnd,
-    /// The skill's or the host's reason, when it did not succeed.
-    pub reason: Option<String>,
-    /// The host's verdict.
-    pub success: bool,
-    /// Ticks whose command had to be clamped.
-    pub clamped_ticks: u32,
-    /// Control ticks spent returning the arm to rest.
-    pub reset_ticks: u32,
-    /// Base path length during the attempt, m.
-    pub base_path: f64,
-}
-
-/// The result of executing a subtask.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Execution {
-    /// Every attempt.
-    pub attempts: Vec<AttemptLog>,
-    /// Whether the subtask succeeded.
-    pub success: bool,
-    /// The error of a failed subtask: E1 after three failed attempts, E when a single-attempt
-    /// action (put) failed, E2 when a put lost the object. Retries are visible in `attempts`.
-    pub error: Option<ErrorCode>,
-    /// Feedback for the planner (`None` on success).
-    pub feedback: Option<String>,
 }
 
 /// Runs one subtask with up to the allowed attempts of `skill` (named `skill_name` in the
@@ -115,12 +68,16 @@ pub fn execute(
             feedback: Some(sentence(ErrorCode::E, verb, "")),
         };
     };
-    let max_attempts = if action == Action::Put {
-        limits.put_attempts
-    } else {
-        limits.attempts
-    }
-    .max(1);
+    let job = Job {
+        skill_name,
+        action,
+        target,
+        place: grounded.place,
+        limits,
+        criteria,
+        seed,
+    };
+    let max_attempts = job.max_attempts();
     let mut execution = Execution {
         attempts: Vec::new(),
         success: false,
@@ -128,18 +85,7 @@ pub fn execute(
         feedback: None,
     };
     for attempt in 1..=max_attempts {
-        let log = run_attempt(
-            world,
-            skill,
-            skill_name,
-            action,
-            target,
-            grounded.place,
-            attempt,
-            limits,
-            criteria,
-            seed,
-        );
+        let log = run_attempt(world, skill, &job, attempt);
         let success = log.success;
         execution.attempts.push(log);
         if success {
@@ -166,39 +112,66 @@ pub fn execute(
     execution
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_attempt(
-    world: &mut World,
-    skill: &mut dyn Skill,
-    skill_name: &str,
+/// The subtask under execution, as each of its attempts needs it.
+struct Job<'a> {
+    skill_name: &'a str,
     action: Action,
     target: EntityId,
     place: Option<EntityId>,
-    attempt: u32,
-    limits: &ExecutionLimits,
+    limits: &'a ExecutionLimits,
     criteria: SuccessCriteria,
     seed: u64,
+}
+
+impl Job<'_> {
+    /// Attempts allowed: put's own number, the common one for every other action; at least 1.
+    fn max_attempts(&self) -> u32 {
+        if self.action == Action::Put {
+            self.limits.put_attempts
+        } else {
+            self.limits.attempts
+        }
+        .max(1)
+    }
+
+    /// Control ticks one attempt may run.
+    fn budget(&self) -> u32 {
+        if self.action == Action::GoTo {
+            self.limits.navigation_ticks
+        } else {
+            self.limits.manipulation_ticks
+        }
+    }
+
+    /// The request that begins attempt `attempt`.
+    fn request(&self, world: &World, attempt: u32) -> SkillRequest {
+        SkillRequest {
+            action: self.action,
+            target: world.target_info(self.target),
+            place: self.place.map(|p| world.target_info(p)),
+            robot: world.robot().spec.clone(),
+            map: world.occupancy_grid(),
+            budget_ticks: self.budget(),
+            attempt,
+            seed: self.seed ^ u64::from(attempt).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        }
+    }
+}
+
+/// One attempt: the skill begun, stepped until it ends or its budget runs out, ended; the arm
+/// returned to rest (and a put left to settle); then the host's verdict.
+fn run_attempt(
+    world: &mut World,
+    skill: &mut dyn Skill,
+    job: &Job<'_>,
+    attempt: u32,
 ) -> AttemptLog {
-    let budget = if action == Action::GoTo {
-        limits.navigation_ticks
-    } else {
-        limits.manipulation_ticks
-    };
-    let baseline = Baseline::of(world, target);
+    let baseline = Baseline::of(world, job.target);
     let path_before = world.robot().path_length;
-    let request = SkillRequest {
-        action,
-        target: world.target_info(target),
-        place: place.map(|p| world.target_info(p)),
-        robot: world.robot().spec.clone(),
-        map: world.occupancy_grid(),
-        budget_ticks: budget,
-        attempt,
-        seed: seed ^ u64::from(attempt).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-    };
+    let request = job.request(world, attempt);
     let mut log = AttemptLog {
         attempt,
-        skill: skill_name.to_string(),
+        skill: job.skill_name.to_string(),
         ticks: 0,
         end: AttemptEnd::Timeout,
         reason: None,
@@ -207,64 +180,32 @@ fn run_attempt(
         reset_ticks: 0,
         base_path: 0.0,
     };
-    match guarded(|| skill.begin(&request)) {
-        Ok(Ok(())) => {
-            for tick in 0..budget {
-                let observation = world.skill_observation(tick, target, place);
-                let command = match guarded(|| skill.step(&observation)) {
-                    Ok(Ok(command)) => command,
-                    Ok(Err(error)) => {
-                        log.end = AttemptEnd::PluginError;
-                        log.reason = Some(error.to_string());
-                        break;
-                    }
-                    Err(panic) => {
-                        log.end = AttemptEnd::PluginError;
-                        log.reason = Some(panic);
-                        break;
-                    }
-                };
-                if world.control_step(&command).any() {
-                    log.clamped_ticks += 1;
-                }
-                log.ticks = tick + 1;
-                match command.status {
-                    SkillStatus::Running => {}
-                    SkillStatus::Done => {
-                        log.end = AttemptEnd::Done;
-                        break;
-                    }
-                    SkillStatus::Failed(reason) => {
-                        log.end = AttemptEnd::Failed;
-                        log.reason = Some(reason);
-                        break;
-                    }
-                }
-            }
-            if log.end == AttemptEnd::Timeout {
-                log.reason = Some(format!("no result within {budget} ticks"));
-            }
-        }
-        Ok(Err(error)) => {
+    match contained(|| skill.begin(&request)) {
+        Ok(()) => drive(world, skill, job, &mut log),
+        Err(reason) => {
             log.end = AttemptEnd::PluginError;
-            log.reason = Some(error.to_string());
-        }
-        Err(panic) => {
-            log.end = AttemptEnd::PluginError;
-            log.reason = Some(panic);
+            log.reason = Some(reason);
         }
     }
     if let Err(panic) = guarded(|| skill.end()) {
         log.reason.get_or_insert(panic);
     }
-    log.reset_ticks = reset_arm(world, limits.reset_ticks);
-    if action == Action::Put {
-        for _ in 0..limits.settle_ticks {
+    log.reset_ticks = reset_arm(world, job.limits.reset_ticks);
+    if job.action == Action::Put {
+        for _ in 0..job.limits.settle_ticks {
             world.control_step(&SkillCommand::idle());
         }
     }
     log.base_path = world.robot().path_length - path_before;
-    match verify(world, action, target, place, baseline, criteria) {
+    let verdict = verify(
+        world,
+        job.action,
+        job.target,
+        job.place,
+        baseline,
+        job.criteria,
+    );
+    match verdict {
         Ok(()) => log.success = true,
         Err(reason) => {
             if log.end == AttemptEnd::Done || log.reason.is_none() {
@@ -273,6 +214,40 @@ fn run_attempt(
         }
     }
     log
+}
+
+/// Steps a begun skill tick by tick until it reports done or failed, fails as a plugin, or its
+/// budget runs out; records how it ended in `log`.
+fn drive(world: &mut World, skill: &mut dyn Skill, job: &Job<'_>, log: &mut AttemptLog) {
+    let budget = job.budget();
+    for tick in 0..budget {
+        let observation = world.skill_observation(tick, job.target, job.place);
+        let command = match contained(|| skill.step(&observation)) {
+            Ok(command) => command,
+            Err(reason) => {
+                log.end = AttemptEnd::PluginError;
+                log.reason = Some(reason);
+                return;
+            }
+        };
+        if world.control_step(&command).any() {
+            log.clamped_ticks += 1;
+        }
+        log.ticks = tick + 1;
+        match command.status {
+            SkillStatus::Running => {}
+            SkillStatus::Done => {
+                log.end = AttemptEnd::Done;
+                return;
+            }
+            SkillStatus::Failed(reason) => {
+                log.end = AttemptEnd::Failed;
+                log.reason = Some(reason);
+                return;
+            }
+        }
+    }
+    log.reason = Some(format!("no result within {budget} ticks"));
 }
 
 /// Returns the arm to rest (releasing a grasped handle first), physically, joint by joint at

@@ -20,8 +20,8 @@
 //! `homie conformance plugins/my-pick/plugin.toml` checks it without any configuration. When the
 //! plugin is loaded, what it reports about itself must agree with its manifest.
 
+use super::entry::{self, PluginTable};
 use super::spec::{Description, PluginSpec, Role};
-use crate::experiment::config::{PluginEntry, resolve_plugin};
 use crate::source::{Source, SourceError};
 use homie_plugin_api::{API_VERSION, Action, ApiVersion};
 use serde::Deserialize;
@@ -38,7 +38,7 @@ struct ManifestFile {
     #[serde(default)]
     actions: Vec<Spanned<String>>,
     description: Option<String>,
-    load: Spanned<PluginEntry>,
+    load: PluginTable,
 }
 
 /// A validated `plugin.toml`.
@@ -124,7 +124,7 @@ pub fn load(path: &Path, name: Option<&str>) -> Result<PluginSpec, SourceError> 
         .filter(|dir| !dir.as_os_str().is_empty())
         .unwrap_or_else(|| Path::new("."));
     let entry_name = name.unwrap_or(file.name.get_ref());
-    let mut spec = resolve_plugin(&source, entry_name, &file.load, "load", base, false)?;
+    let mut spec = entry::resolve(&source, entry_name, &file.load, "load", base, false)?;
     spec.manifest = Some(Manifest {
         file: path.to_path_buf(),
         name: file.name.into_inner(),
@@ -262,7 +262,7 @@ fuel = 1000
             (
                 GOOD.replace("path = \"my_pick.wasm\"\n", ""),
                 "load.path",
-                9,
+                8,
             ),
             (
                 GOOD.replace("role = \"skill\"", "role = \"planner\""),

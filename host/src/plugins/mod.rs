@@ -5,6 +5,7 @@
 //! transports for plugins from outside, which [`spec::PluginSpec`] opens uniformly and
 //! [`manifest`] describes.
 
+pub mod entry;
 pub mod interactive;
 pub mod manifest;
 pub mod native;

@@ -13,7 +13,7 @@
 //! here), the recorded answers still come in their recorded order; when they run out, the
 //! planner answers with an error, which ends that trial with the reason recorded.
 
-use crate::trial::JournalLine;
+use crate::journal::JournalLine;
 use homie_plugin_api::{
     API_VERSION, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, TrialStart,
 };

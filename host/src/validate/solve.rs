@@ -1,7 +1,7 @@
 //! `homie validate --solve`: the oracle planner with the built-in skills runs every task, so a
 //! task the skills cannot finish is found before a long run.
 
-use crate::experiment::{Experiment, ExperimentError, config};
+use crate::experiment::{Experiment, ExperimentError, RunObserver, config};
 use crate::source::Source;
 use crate::task::Task;
 use homie_metrics::TrialScore;
@@ -26,12 +26,12 @@ pub struct Solved {
 }
 
 /// Runs the oracle on `tasks` (all cores, [`TRIALS`] trials each, seed `seed`), writing the run
-/// into `directory`; returns every task's tally, in task order.
+/// into `directory` and telling `observer` how it goes; returns every task's tally, in task order.
 pub fn solve(
     tasks: Vec<Arc<Task>>,
     seed: u64,
     directory: &Path,
-    progress: bool,
+    observer: &mut dyn RunObserver,
 ) -> Result<Vec<Solved>, ExperimentError> {
     let text = format!(
         "[experiment]\nname = \"validate\"\ntasks = []\ntrials = {TRIALS}\nseed = {seed}\n\n\
@@ -46,7 +46,7 @@ pub fn solve(
         tasks,
         response_cache: true,
     };
-    let summary = experiment.run(directory, progress, |_, _| {})?;
+    let summary = experiment.run(directory, observer)?;
     let mut tally: BTreeMap<&str, (u32, u32)> = BTreeMap::new();
     for trial in &summary.trials {
         let entry = tally.entry(trial.record.task_id.as_str()).or_default();

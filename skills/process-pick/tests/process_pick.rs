@@ -49,7 +49,7 @@ fn scores_like_the_builtin_pick() {
     .expect("config");
     let experiment = Experiment::load(&config).expect("loads");
     let summary = experiment
-        .run(&dir.path().join("run"), false, |_, _| {})
+        .run(&dir.path().join("run"), &mut homie::experiment::Silent)
         .expect("runs");
     assert_eq!(
         summary.metrics.overall.sr,

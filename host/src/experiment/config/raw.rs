@@ -1,0 +1,209 @@
+//! The configuration file as written: serde sections with the spans of the fields later checks
+//! must point at. Private to the config module; [`super::Config`] is what the rest of the host
+//! sees. A field left out takes its default, and every default of the loop comes from
+//! [`TrialSettings::default`], so it is written once.
+
+use crate::plugins::entry::PluginTable;
+use crate::trial::TrialSettings;
+use homie_llm::LlmSettings;
+use homie_plugin_api::{Action, CONTROL_HZ};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+/// A value that was not written (so has no position in the file).
+fn unwritten<T>(value: T) -> Spanned<T> {
+    Spanned::new(0..0, value)
+}
+
+/// The whole file.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ConfigFile {
+    /// `[experiment]`.
+    pub(crate) experiment: ExperimentSection,
+    /// `[planner]`.
+    pub(crate) planner: PlannerSection,
+    /// `[skills]`: action → skill name.
+    #[serde(default)]
+    pub(crate) skills: SkillsSection,
+    /// `[limits]`.
+    #[serde(default)]
+    pub(crate) limits: LimitsSection,
+    /// `[images]`: the pictures each trial renders.
+    #[serde(default)]
+    pub(crate) images: ImagesSection,
+    /// `[llm]`: the endpoint and sampling settings of the `llm` planner.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub(crate) llm: Option<LlmSettings>,
+    /// `[plugins.NAME]`: plugins from outside the host, by name.
+    #[serde(default)]
+    pub(crate) plugins: BTreeMap<String, PluginTable>,
+}
+
+/// `[experiment]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct ExperimentSection {
+    /// Name of the experiment (the run directory's name).
+    pub(crate) name: String,
+    /// Task files or directories of task files.
+    pub(crate) tasks: Vec<String>,
+    /// Trials per task (EMMOE: 3).
+    #[serde(default = "default_trials")]
+    pub(crate) trials: Spanned<u32>,
+    /// Seed of every random choice.
+    #[serde(default)]
+    pub(crate) seed: u64,
+    /// Directory run directories are written under.
+    #[serde(default = "default_output")]
+    pub(crate) output: String,
+    /// Only run tasks whose id is listed (default: all).
+    #[serde(default)]
+    pub(crate) only: Vec<String>,
+    /// Trials run at once, each worker with its own planner and skills (0: one per core).
+    #[serde(default)]
+    pub(crate) workers: u32,
+}
+
+fn default_trials() -> Spanned<u32> {
+    unwritten(3)
+}
+
+fn default_output() -> String {
+    "runs".to_string()
+}
+
+/// `[planner]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct PlannerSection {
+    /// A built-in planner or a `[plugins.*]` entry.
+    pub(crate) name: Spanned<String>,
+    /// Options passed to the planner (paths are resolved against the config file).
+    #[serde(default)]
+    pub(crate) options: BTreeMap<String, String>,
+}
+
+/// `[skills]`: the skill bound to each action.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct SkillsSection {
+    /// Skill for Go to.
+    pub(crate) go_to: Spanned<String>,
+    /// Skill for Pick.
+    pub(crate) pick: Spanned<String>,
+    /// Skill for Put.
+    pub(crate) put: Spanned<String>,
+    /// Skill for Open.
+    pub(crate) open: Spanned<String>,
+    /// Skill for Close.
+    pub(crate) close: Spanned<String>,
+}
+
+impl Default for SkillsSection {
+    /// Each action bound to the built-in skill of its name.
+    fn default() -> Self {
+        let skill = |name: &str| unwritten(name.to_string());
+        SkillsSection {
+            go_to: skill("navigate"),
+            pick: skill("pick"),
+            put: skill("put"),
+            open: skill("open"),
+            close: skill("close"),
+        }
+    }
+}
+
+impl SkillsSection {
+    /// Each action with the name bound to it, as written.
+    pub(crate) fn spanned(&self) -> [(Action, &Spanned<String>); 5] {
+        [
+            (Action::GoTo, &self.go_to),
+            (Action::Pick, &self.pick),
+            (Action::Put, &self.put),
+            (Action::Open, &self.open),
+            (Action::Close, &self.close),
+        ]
+    }
+
+    /// The bindings as a map.
+    pub(crate) fn bindings(&self) -> BTreeMap<Action, String> {
+        self.spanned()
+            .into_iter()
+            .map(|(action, name)| (action, name.get_ref().clone()))
+            .collect()
+    }
+}
+
+/// `[limits]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct LimitsSection {
+    /// Most rounds per trial.
+    pub(crate) max_rounds: Spanned<u32>,
+    /// Unparseable answers allowed in one round before a forced End.
+    pub(crate) max_format_failures: u32,
+    /// Attempts for go to, pick, open, close.
+    pub(crate) attempts: u32,
+    /// Attempts for put.
+    pub(crate) put_attempts: u32,
+    /// Time budget of one navigation attempt, simulated seconds.
+    pub(crate) navigation_seconds: Spanned<f64>,
+    /// Time budget of one manipulation attempt, simulated seconds.
+    pub(crate) manipulation_seconds: Spanned<f64>,
+    /// D1 distance, m.
+    pub(crate) far: f64,
+    /// D2 distance, m.
+    pub(crate) near: f64,
+    /// Random offset of the robot's start position, m (0 for none).
+    pub(crate) start_jitter: f64,
+}
+
+/// Control ticks as simulated seconds.
+fn seconds(ticks: u32) -> f64 {
+    f64::from(ticks) / f64::from(CONTROL_HZ)
+}
+
+impl Default for LimitsSection {
+    /// The limits of [`TrialSettings::default`].
+    fn default() -> Self {
+        let settings = TrialSettings::default();
+        let execution = settings.execution;
+        LimitsSection {
+            max_rounds: unwritten(settings.max_rounds),
+            max_format_failures: settings.max_format_failures,
+            attempts: execution.attempts,
+            put_attempts: execution.put_attempts,
+            navigation_seconds: unwritten(seconds(execution.navigation_ticks)),
+            manipulation_seconds: unwritten(seconds(execution.manipulation_ticks)),
+            far: settings.distance.far,
+            near: settings.distance.near,
+            start_jitter: settings.start_jitter,
+        }
+    }
+}
+
+/// `[images]`.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct ImagesSection {
+    /// Render the four first-person views each round, send them to the planner and save them.
+    pub(crate) views: bool,
+    /// Side of each square view, pixels (16 to 1024).
+    pub(crate) size: Spanned<u32>,
+    /// Save a top-down picture of every trial.
+    pub(crate) top_down: bool,
+}
+
+impl Default for ImagesSection {
+    /// The pictures of [`TrialSettings::default`].
+    fn default() -> Self {
+        let images = TrialSettings::default().images;
+        ImagesSection {
+            views: images.views,
+            size: unwritten(images.size),
+            top_down: images.top_down,
+        }
+    }
+}

@@ -1,0 +1,65 @@
+//! What the error-detection pipeline recorded about a subtask: the pre-check that rejected it,
+//! or its execution attempt by attempt.
+
+use homie_metrics::ErrorCode;
+use serde::{Deserialize, Serialize};
+
+/// Why a subtask was rejected before execution.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Rejection {
+    /// The error code.
+    pub code: ErrorCode,
+    /// The feedback sentence.
+    pub feedback: String,
+}
+
+/// How one attempt ended, by the skill's account.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AttemptEnd {
+    /// The skill reported done.
+    Done,
+    /// The skill reported failure.
+    Failed,
+    /// The time budget ran out.
+    Timeout,
+    /// The skill returned an error or panicked.
+    PluginError,
+}
+
+/// The record of one execution attempt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AttemptLog {
+    /// Attempt number, from 1.
+    pub attempt: u32,
+    /// The skill that ran.
+    pub skill: String,
+    /// Control ticks the skill ran.
+    pub ticks: u32,
+    /// How it ended.
+    pub end: AttemptEnd,
+    /// The skill's or the host's reason, when it did not succeed.
+    pub reason: Option<String>,
+    /// The host's verdict.
+    pub success: bool,
+    /// Ticks whose command had to be clamped.
+    pub clamped_ticks: u32,
+    /// Control ticks spent returning the arm to rest.
+    pub reset_ticks: u32,
+    /// Base path length during the attempt, m.
+    pub base_path: f64,
+}
+
+/// The result of executing a subtask.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Execution {
+    /// Every attempt.
+    pub attempts: Vec<AttemptLog>,
+    /// Whether the subtask succeeded.
+    pub success: bool,
+    /// The error of a failed subtask: E1 after three failed attempts, E when a single-attempt
+    /// action (put) failed, E2 when a put lost the object. Retries are visible in `attempts`.
+    pub error: Option<ErrorCode>,
+    /// Feedback for the planner (`None` on success).
+    pub feedback: Option<String>,
+}
