@@ -15,6 +15,7 @@ pub mod ik;
 pub mod motion;
 pub mod navigate;
 pub mod open_close;
+mod phase;
 pub mod pick;
 pub mod put;
 pub mod reposition;

@@ -19,11 +19,15 @@ use crate::geom::{self, bearing, dist2, dist3, integrate_unicycle, normalize3, r
 use crate::grid::InflatedGrid;
 use crate::ik;
 use crate::motion::{ArmMotion, MotionStep, Waypoint};
-use crate::reposition::{BaseMove, BaseStep, choose_pose};
+use crate::phase::{
+    Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
+    open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
+};
+use crate::reposition::{BaseMove, choose_pose};
 use homie_plugin_api::kinematics::world_to_base;
 use homie_plugin_api::{
-    Action, ArmCommand, CONTROL_HZ, GripperCommand, JointInfo, JointKind, PluginError, RobotSpec,
-    Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
+    Action, ArmCommand, CONTROL_HZ, JointInfo, JointKind, PluginError, RobotSpec, Skill,
+    SkillCommand, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
 };
 
 /// Distance of the pre-grasp point out from the handle, m.
@@ -41,7 +45,7 @@ const PITCHES: [f64; 5] = [0.0, -0.3, 0.3, -0.6, 0.6];
 #[derive(Debug)]
 pub struct OpenClose {
     action: Action,
-    state: Option<Attempt<State>>,
+    state: Option<Attempt<(State, Phase)>>,
 }
 
 impl OpenClose {
@@ -80,7 +84,6 @@ struct State {
     goal: f64,
     grid: Option<InflatedGrid>,
     origin: Option<[f64; 2]>,
-    phase: Phase,
     pitch: f64,
     regrasps: u32,
     moves: u32,
@@ -99,16 +102,21 @@ enum Phase {
     },
     Operate,
     /// Holding the handle still at the goal until the door or drawer stops moving.
-    Settle {
-        ticks: u32,
-        still: u32,
-        last: f64,
-        hold: [f64; 3],
-    },
+    Settle(Settling),
     Release {
         ticks: u32,
     },
     Retract(ArmMotion),
+}
+
+/// The settle phase's count: ticks in it, ticks the joint stood still, the joint's last
+/// position, and where the handle is held.
+#[derive(Debug)]
+struct Settling {
+    ticks: u32,
+    still: u32,
+    last: f64,
+    hold: [f64; 3],
 }
 
 impl Skill for OpenClose {
@@ -134,14 +142,13 @@ impl Skill for OpenClose {
         let joint = JointInfo { axis, ..joint };
         let opening = self.action == Action::Open;
         let goal = goal_position(&joint, opening);
-        self.state = Some(Attempt::new(State {
+        let state = State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             opening,
             goal,
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
             origin: None,
-            phase: Phase::Plan,
             pitch: 0.0,
             regrasps: 0,
             moves: 0,
@@ -149,12 +156,15 @@ impl Skill for OpenClose {
             best_tick: 0,
             stuck_ticks: 0,
             joint,
-        }));
+        };
+        self.state = Some(Attempt::new((state, Phase::Plan)));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        step_attempt(&mut self.state, obs, State::tick)
+        step_attempt(&mut self.state, obs, |(state, phase), obs| {
+            state.tick(phase, obs)
+        })
     }
 
     fn end(&mut self) {
@@ -238,260 +248,269 @@ impl State {
         })
     }
 
-    fn tick(&mut self, obs: &SkillObservation) -> SkillCommand {
-        let name = self.target.name.clone();
+    /// The joint's position now.
+    fn position(&self, obs: &SkillObservation) -> f64 {
+        obs.target.joint_position.unwrap_or(self.joint.position)
+    }
+
+    /// The handle's position now.
+    fn handle(&self, obs: &SkillObservation) -> [f64; 3] {
+        obs.target.handle.unwrap_or(self.joint.handle)
+    }
+
+    fn tick(&mut self, phase: &mut Phase, obs: &SkillObservation) -> SkillCommand {
         let origin = *self.origin.get_or_insert([obs.base[0], obs.base[1]]);
-        let position = obs.target.joint_position.unwrap_or(self.joint.position);
-        let handle = obs.target.handle.unwrap_or(self.joint.handle);
-        loop {
-            match &mut self.phase {
-                Phase::Plan => {
-                    if self.regrasps == 0 && self.done(position) && obs.gripper.handle.is_none() {
-                        return SkillCommand::done();
-                    }
-                    if obs.gripper.holding.is_some() {
-                        return SkillCommand::failed("the gripper holds an object");
-                    }
-                    let exact = self.regrasps > 0;
-                    if let Some((pitch, pre, grasp)) = self.handle_plan(obs.base, handle, exact) {
-                        self.pitch = pitch;
-                        let motion = ArmMotion::new(
-                            obs.grasp_point,
-                            &obs.arm,
-                            vec![
-                                Waypoint::new(
-                                    [obs.grasp_point[0], obs.grasp_point[1], pre[2]],
-                                    pitch,
-                                    0.3,
-                                ),
-                                Waypoint::new(pre, pitch, 0.3),
-                                Waypoint::new(grasp, pitch, 0.08),
-                            ],
-                        );
-                        self.phase = Phase::Reach(motion);
-                        let open = if obs.gripper.closed {
-                            GripperCommand::Open
-                        } else {
-                            GripperCommand::Keep
-                        };
-                        return SkillCommand {
-                            gripper: open,
-                            ..SkillCommand::idle()
-                        };
-                    }
-                    if self.moves >= 2 {
-                        return SkillCommand::failed(format!(
-                            "the handle of {name} is out of reach"
-                        ));
-                    }
-                    let clearance = self.robot.base_radius + 0.03;
-                    let this = &*self;
-                    let pose = choose_pose(
-                        this.grid.as_ref(),
-                        obs.base,
-                        origin,
-                        xy(handle),
-                        0.6,
-                        clearance,
-                        |b| this.handle_plan(b, handle, exact).is_some(),
-                    );
-                    let Some(pose) = pose else {
-                        return SkillCommand::failed(format!(
-                            "the handle of {name} is out of reach from any base pose within 0.6 m"
-                        ));
-                    };
-                    self.moves += 1;
-                    self.phase = Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
+        run_phases(phase, |phase| match phase {
+            Phase::Plan => self.plan(obs, origin),
+            Phase::Base(mv) => drive(mv, obs, Phase::Plan),
+            Phase::Reach(motion) => self.reach(motion, obs),
+            Phase::Grasp { ticks } => self.grasp(ticks, obs),
+            Phase::Operate => self.operate(obs),
+            Phase::Settle(settling) => self.settle(settling, obs),
+            Phase::Release { ticks } => self.release(ticks, obs),
+            Phase::Retract(motion) => match step_motion(motion, &self.robot.arm, obs) {
+                MotionStep::Moving(q) => Turn::Reply(arm(q)),
+                _ => Turn::Reply(SkillCommand::done()),
+            },
+        })
+    }
+
+    /// Plans the reach onto the handle from here (opening a closed gripper first), or moves
+    /// the base first when the handle is out of reach; done at once when there is nothing to do.
+    fn plan(&mut self, obs: &SkillObservation, origin: [f64; 2]) -> Turn<Phase> {
+        let handle = self.handle(obs);
+        if self.regrasps == 0 && self.done(self.position(obs)) && obs.gripper.handle.is_none() {
+            return Turn::Reply(SkillCommand::done());
+        }
+        if obs.gripper.holding.is_some() {
+            return Turn::fail("the gripper holds an object");
+        }
+        let exact = self.regrasps > 0;
+        if let Some((pitch, pre, grasp)) = self.handle_plan(obs.base, handle, exact) {
+            self.pitch = pitch;
+            let motion = reach_motion(obs, pre, grasp, pitch);
+            let open = SkillCommand {
+                gripper: open_if_closed(obs),
+                ..SkillCommand::idle()
+            };
+            return Turn::Switch(Phase::Reach(motion), open);
+        }
+        let name = &self.target.name;
+        if self.moves >= MAX_MOVES {
+            return Turn::fail(format!("the handle of {name} is out of reach"));
+        }
+        let pose = choose_pose(
+            self.grid.as_ref(),
+            obs.base,
+            origin,
+            xy(handle),
+            0.6,
+            move_clearance(&self.robot),
+            |b| self.handle_plan(b, handle, exact).is_some(),
+        );
+        let Some(pose) = pose else {
+            return Turn::fail(format!(
+                "the handle of {name} is out of reach from any base pose within 0.6 m"
+            ));
+        };
+        self.moves += 1;
+        Turn::Enter(Phase::Base(base_move(pose, &self.robot)))
+    }
+
+    /// Reaching onto the handle; on arrival the gripper closes.
+    fn reach(&self, motion: &mut ArmMotion, obs: &SkillObservation) -> Turn<Phase> {
+        let name = &self.target.name;
+        match step_arm(
+            motion,
+            &self.robot,
+            obs,
+            || format!("the arm cannot reach the handle of {name}"),
+            || format!("the arm stalled reaching the handle of {name}"),
+        ) {
+            Arm::Moving(q) => Turn::Reply(arm(q)),
+            Arm::Arrived(q) => Turn::Switch(Phase::Grasp { ticks: 0 }, close_at(q)),
+            Arm::Failed(command) => Turn::Reply(command),
+        }
+    }
+
+    /// Waiting for the handle to be grasped: then operating, or planning again once.
+    fn grasp(&mut self, ticks: &mut u32, obs: &SkillObservation) -> Turn<Phase> {
+        let name = &self.target.name;
+        *ticks += 1;
+        if obs.gripper.handle == Some(self.target.id) {
+            self.best = self.position(obs);
+            self.best_tick = obs.tick;
+            self.stuck_ticks = 0;
+            return Turn::Enter(Phase::Operate);
+        }
+        if obs.gripper.holding.is_some() {
+            return Turn::Reply(fail_letting_go(format!(
+                "the gripper closed on an object next to the handle of {name}"
+            )));
+        }
+        if *ticks < 8 {
+            return Turn::Reply(SkillCommand::idle());
+        }
+        if self.regrasps >= 1 {
+            return Turn::Reply(fail_letting_go(format!(
+                "could not grasp the handle of {name}"
+            )));
+        }
+        self.regrasps += 1;
+        Turn::Enter(Phase::Plan)
+    }
+
+    /// Moving the grasped handle towards the goal, watching for progress; at the goal, the
+    /// settle phase.
+    fn operate(&mut self, obs: &SkillObservation) -> Turn<Phase> {
+        let name = &self.target.name;
+        let position = self.position(obs);
+        let handle = self.handle(obs);
+        if obs.gripper.handle != Some(self.target.id) {
+            if self.regrasps >= 1 {
+                return Turn::Reply(fail_letting_go(format!("lost the handle of {name}")));
+            }
+            self.regrasps += 1;
+            return Turn::Enter(Phase::Plan);
+        }
+        if self.done(position) {
+            return Turn::Enter(Phase::Settle(Settling {
+                ticks: 0,
+                still: 0,
+                last: position,
+                hold: handle,
+            }));
+        }
+        let progress = if self.opening {
+            position - self.best
+        } else {
+            self.best - position
+        };
+        if progress > 0.005 {
+            self.best = position;
+            self.best_tick = obs.tick;
+        } else if obs.tick.saturating_sub(self.best_tick) > NO_PROGRESS_TICKS {
+            return Turn::Reply(fail_letting_go(format!(
+                "no progress: {name} does not move"
+            )));
+        }
+        Turn::Reply(self.move_handle(obs, handle, position))
+    }
+
+    /// Holding the handle still at the goal until the joint stops moving (or for 2 s); back to
+    /// operating if it slipped back.
+    fn settle(&mut self, s: &mut Settling, obs: &SkillObservation) -> Turn<Phase> {
+        let position = self.position(obs);
+        let handle = self.handle(obs);
+        if obs.gripper.handle != Some(self.target.id) {
+            // Let go early (or lost): judge by where the joint is.
+            return Turn::Enter(Phase::Release { ticks: 0 });
+        }
+        s.ticks += 1;
+        s.still = if (position - s.last).abs() < 1e-3 {
+            s.still + 1
+        } else {
+            0
+        };
+        s.last = position;
+        let hold = s.hold;
+        let settled = s.still >= 6 && dist3(handle, obs.grasp_point) < 0.015;
+        let slipped = if self.opening {
+            position < self.goal - 0.05
+        } else {
+            position > self.goal + 0.05
+        };
+        if slipped {
+            return Turn::Enter(Phase::Operate);
+        }
+        if settled || s.ticks > 60 {
+            return Turn::Switch(Phase::Release { ticks: 0 }, open_gripper());
+        }
+        let local = world_to_base(obs.base, hold);
+        let dt = 1.0 / CONTROL_HZ as f64;
+        match ik::solve_tracking(&self.robot.arm, local, self.pitch, &obs.arm, dt, 3.0) {
+            Some((q, p)) => {
+                self.pitch = p;
+                Turn::Reply(arm(q))
+            }
+            None => Turn::Reply(SkillCommand::idle()),
+        }
+    }
+
+    /// Opening the gripper; once the handle is let go (or after 5 ticks), the hand retracts.
+    fn release(&self, ticks: &mut u32, obs: &SkillObservation) -> Turn<Phase> {
+        *ticks += 1;
+        if obs.gripper.handle.is_none() || *ticks > 5 {
+            // Move the hand out, away from the door's or drawer's front as it is
+            // now (towards the base it could push a door that swung past it).
+            let g = obs.grasp_point;
+            let d = front_normal(&self.joint, self.handle(obs))
+                .or_else(|| geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]]))
+                .unwrap_or([0.0, 0.0]);
+            let back = [g[0] + d[0] * 0.12, g[1] + d[1] * 0.12, g[2]];
+            let pitch = ik::gripper_pitch(&obs.arm);
+            return Turn::Enter(Phase::Retract(ArmMotion::new(
+                g,
+                &obs.arm,
+                vec![Waypoint::new(back, pitch, 0.2)],
+            )));
+        }
+        Turn::Reply(open_gripper())
+    }
+
+    /// One tick of moving the grasped handle along the joint's path.
+    fn move_handle(
+        &mut self,
+        obs: &SkillObservation,
+        handle: [f64; 3],
+        position: f64,
+    ) -> SkillCommand {
+        let target = next_handle_target(&self.joint, handle, position, self.goal);
+        let base_cmd = self.base_command(obs, handle, target);
+        let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
+        let arm_spec = &self.robot.arm;
+        let dt = 1.0 / CONTROL_HZ as f64;
+        let solve = |p: [f64; 3]| {
+            let local = world_to_base(predicted, p);
+            ik::solve_tracking(arm_spec, local, self.pitch, &obs.arm, dt, 3.0)
+        };
+        // Follow the path; if the next point is not trackable, at least hold the handle.
+        let q = solve(target).or_else(|| solve(handle));
+        match q {
+            Some((q, p)) => {
+                self.stuck_ticks = 0;
+                self.pitch = p;
+                SkillCommand {
+                    base: base_cmd,
+                    arm: ArmCommand::Position(q),
+                    ..SkillCommand::idle()
                 }
-                Phase::Base(mv) => match mv.step(obs.base, &obs.lidar) {
-                    BaseStep::Moving(v) => {
-                        return SkillCommand {
-                            base: v,
-                            ..SkillCommand::idle()
-                        };
-                    }
-                    BaseStep::Arrived | BaseStep::Blocked => self.phase = Phase::Plan,
-                },
-                Phase::Reach(motion) => {
-                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
-                        MotionStep::Moving(q) => return arm(q),
-                        MotionStep::Arrived(q) => {
-                            self.phase = Phase::Grasp { ticks: 0 };
-                            return SkillCommand {
-                                gripper: GripperCommand::Close,
-                                ..arm(q)
-                            };
-                        }
-                        MotionStep::Unreachable => {
-                            return SkillCommand::failed(format!(
-                                "the arm cannot reach the handle of {name}"
-                            ));
-                        }
-                        MotionStep::Stalled => {
-                            return SkillCommand::failed(format!(
-                                "the arm stalled reaching the handle of {name}"
-                            ));
-                        }
-                    }
+            }
+            None => {
+                self.stuck_ticks += 1;
+                if self.stuck_ticks > 60 {
+                    return fail_letting_go(format!(
+                        "the handle of {} went out of reach",
+                        self.target.name
+                    ));
                 }
-                Phase::Grasp { ticks } => {
-                    *ticks += 1;
-                    if obs.gripper.handle == Some(self.target.id) {
-                        self.phase = Phase::Operate;
-                        self.best = position;
-                        self.best_tick = obs.tick;
-                        self.stuck_ticks = 0;
-                        continue;
-                    }
-                    if obs.gripper.holding.is_some() {
-                        return SkillCommand {
-                            gripper: GripperCommand::Open,
-                            ..SkillCommand::failed(format!(
-                                "the gripper closed on an object next to the handle of {name}"
-                            ))
-                        };
-                    }
-                    if *ticks < 8 {
-                        return SkillCommand::idle();
-                    }
-                    if self.regrasps >= 1 {
-                        return SkillCommand {
-                            gripper: GripperCommand::Open,
-                            ..SkillCommand::failed(format!("could not grasp the handle of {name}"))
-                        };
-                    }
-                    self.regrasps += 1;
-                    self.phase = Phase::Plan;
-                }
-                Phase::Operate => {
-                    if obs.gripper.handle != Some(self.target.id) {
-                        if self.regrasps >= 1 {
-                            return SkillCommand {
-                                gripper: GripperCommand::Open,
-                                ..SkillCommand::failed(format!("lost the handle of {name}"))
-                            };
-                        }
-                        self.regrasps += 1;
-                        self.phase = Phase::Plan;
-                        continue;
-                    }
-                    if self.done(position) {
-                        self.phase = Phase::Settle {
-                            ticks: 0,
-                            still: 0,
-                            last: position,
-                            hold: handle,
-                        };
-                        continue;
-                    }
-                    let progress = if self.opening {
-                        position - self.best
-                    } else {
-                        self.best - position
-                    };
-                    if progress > 0.005 {
-                        self.best = position;
-                        self.best_tick = obs.tick;
-                    } else if obs.tick.saturating_sub(self.best_tick) > NO_PROGRESS_TICKS {
-                        return SkillCommand {
-                            gripper: GripperCommand::Open,
-                            ..SkillCommand::failed(format!("no progress: {name} does not move"))
-                        };
-                    }
-                    return self.operate(obs, handle, position);
-                }
-                Phase::Settle {
-                    ticks,
-                    still,
-                    last,
-                    hold,
-                } => {
-                    if obs.gripper.handle != Some(self.target.id) {
-                        // Let go early (or lost): judge by where the joint is.
-                        self.phase = Phase::Release { ticks: 0 };
-                        continue;
-                    }
-                    *ticks += 1;
-                    *still = if (position - *last).abs() < 1e-3 {
-                        *still + 1
-                    } else {
-                        0
-                    };
-                    *last = position;
-                    let hold = *hold;
-                    let settled = *still >= 6 && dist3(handle, obs.grasp_point) < 0.015;
-                    let slipped = if self.opening {
-                        position < self.goal - 0.05
-                    } else {
-                        position > self.goal + 0.05
-                    };
-                    if slipped {
-                        self.phase = Phase::Operate;
-                        continue;
-                    }
-                    if settled || *ticks > 60 {
-                        self.phase = Phase::Release { ticks: 0 };
-                        return SkillCommand {
-                            gripper: GripperCommand::Open,
-                            ..SkillCommand::idle()
-                        };
-                    }
-                    let local = world_to_base(obs.base, hold);
-                    let dt = 1.0 / CONTROL_HZ as f64;
-                    return match ik::solve_tracking(
-                        &self.robot.arm,
-                        local,
-                        self.pitch,
-                        &obs.arm,
-                        dt,
-                        3.0,
-                    ) {
-                        Some((q, p)) => {
-                            self.pitch = p;
-                            arm(q)
-                        }
-                        None => SkillCommand::idle(),
-                    };
-                }
-                Phase::Release { ticks } => {
-                    *ticks += 1;
-                    if obs.gripper.handle.is_none() || *ticks > 5 {
-                        // Move the hand out, away from the door's or drawer's front as it is
-                        // now (towards the base it could push a door that swung past it).
-                        let g = obs.grasp_point;
-                        let d = front_normal(&self.joint, handle)
-                            .or_else(|| geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]]))
-                            .unwrap_or([0.0, 0.0]);
-                        let back = [g[0] + d[0] * 0.12, g[1] + d[1] * 0.12, g[2]];
-                        let pitch = ik::gripper_pitch(&obs.arm);
-                        self.phase = Phase::Retract(ArmMotion::new(
-                            g,
-                            &obs.arm,
-                            vec![Waypoint::new(back, pitch, 0.2)],
-                        ));
-                        continue;
-                    }
-                    return SkillCommand {
-                        gripper: GripperCommand::Open,
-                        ..SkillCommand::idle()
-                    };
-                }
-                Phase::Retract(motion) => {
-                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
-                        MotionStep::Moving(q) => return arm(q),
-                        _ => return SkillCommand::done(),
-                    }
+                // Let the base bring the handle back into reach.
+                let d = dist2(xy(obs.base), xy(target));
+                let b = bearing(obs.base, xy(target));
+                let v = if d < 0.6 { -0.12 } else { 0.08 };
+                SkillCommand {
+                    base: [v, turn_rate(b, 0.5)],
+                    ..SkillCommand::idle()
                 }
             }
         }
     }
 
-    /// One tick of moving the grasped handle along the joint's path.
-    fn operate(&mut self, obs: &SkillObservation, handle: [f64; 3], position: f64) -> SkillCommand {
+    /// The base's velocity while the arm moves the handle to `target`: it keeps the handle at a
+    /// comfortable distance and bearing, away from the door.
+    fn base_command(&self, obs: &SkillObservation, handle: [f64; 3], target: [f64; 3]) -> [f64; 2] {
         let r = self.robot.base_radius;
-        let target = next_handle_target(&self.joint, handle, position, self.goal);
         let door = self.joint.kind == JointKind::Revolute;
-        // Base: keep the handle at a comfortable distance and bearing, away from the door.
         let d = dist2(xy(obs.base), xy(target));
         let b = bearing(obs.base, xy(target));
         let (near, far) = if self.opening {
@@ -528,51 +547,6 @@ impl State {
         } else {
             0.0
         };
-        let base_cmd = [v, w];
-        let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
-        let arm_spec = &self.robot.arm;
-        let dt = 1.0 / CONTROL_HZ as f64;
-        let solve = |p: [f64; 3]| {
-            let local = world_to_base(predicted, p);
-            ik::solve_tracking(arm_spec, local, self.pitch, &obs.arm, dt, 3.0)
-        };
-        // Follow the path; if the next point is not trackable, at least hold the handle.
-        let q = solve(target).or_else(|| solve(handle));
-        match q {
-            Some((q, p)) => {
-                self.stuck_ticks = 0;
-                self.pitch = p;
-                SkillCommand {
-                    base: base_cmd,
-                    arm: ArmCommand::Position(q),
-                    ..SkillCommand::idle()
-                }
-            }
-            None => {
-                self.stuck_ticks += 1;
-                if self.stuck_ticks > 60 {
-                    return SkillCommand {
-                        gripper: GripperCommand::Open,
-                        ..SkillCommand::failed(format!(
-                            "the handle of {} went out of reach",
-                            self.target.name
-                        ))
-                    };
-                }
-                // Let the base bring the handle back into reach.
-                let v = if d < 0.6 { -0.12 } else { 0.08 };
-                SkillCommand {
-                    base: [v, turn_rate(b, 0.5)],
-                    ..SkillCommand::idle()
-                }
-            }
-        }
-    }
-}
-
-fn arm(q: ik::Joints) -> SkillCommand {
-    SkillCommand {
-        arm: ArmCommand::Position(q),
-        ..SkillCommand::idle()
+        [v, w]
     }
 }

@@ -20,11 +20,15 @@ use crate::geom::{box_support, dist2, normalize2, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
 use crate::motion::{ArmMotion, MotionStep, Waypoint};
-use crate::reposition::{BaseMove, BaseStep, choose_pose};
+use crate::phase::{
+    Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
+    open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
+};
+use crate::reposition::{BaseMove, choose_pose};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
-    Action, ArmCommand, GripperCommand, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo,
-    SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+    Action, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
+    SkillStatus, TargetInfo,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -212,7 +216,7 @@ fn reachable(robot: &RobotSpec, base: [f64; 3], plan: &GraspPlan) -> bool {
 /// The `pick` skill.
 #[derive(Debug, Default)]
 pub struct Pick {
-    state: Option<Attempt<State>>,
+    state: Option<Attempt<(State, Phase)>>,
 }
 
 impl Pick {
@@ -228,7 +232,6 @@ struct State {
     target: TargetInfo,
     grid: Option<InflatedGrid>,
     origin: Option<[f64; 2]>,
-    phase: Phase,
     plan: Option<GraspPlan>,
     moves: u32,
     regrasped: bool,
@@ -251,21 +254,23 @@ impl Skill for Pick {
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
         accept(request, Action::Pick, "pick")?;
-        self.state = Some(Attempt::new(State {
+        let state = State {
             robot: request.robot.clone(),
             target: request.target.clone(),
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
             origin: None,
-            phase: Phase::Plan,
             plan: None,
             moves: 0,
             regrasped: false,
-        }));
+        };
+        self.state = Some(Attempt::new((state, Phase::Plan)));
         Ok(())
     }
 
     fn step(&mut self, obs: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        step_attempt(&mut self.state, obs, State::tick)
+        step_attempt(&mut self.state, obs, |(state, phase), obs| {
+            state.tick(phase, obs)
+        })
     }
 
     fn end(&mut self) {
@@ -274,222 +279,192 @@ impl Skill for Pick {
 }
 
 impl State {
-    fn tick(&mut self, obs: &SkillObservation) -> SkillCommand {
-        let name = self.target.name.clone();
+    fn tick(&mut self, phase: &mut Phase, obs: &SkillObservation) -> SkillCommand {
         let origin = *self.origin.get_or_insert([obs.base[0], obs.base[1]]);
-        loop {
-            match &mut self.phase {
-                Phase::Plan => {
-                    if obs.gripper.holding.is_some() {
-                        return SkillCommand::failed("the gripper already holds something");
-                    }
-                    let pos = obs.target.position;
-                    let tiers = approach_tiers(&self.robot, &self.target);
-                    let mut chosen = None;
-                    for tier in &tiers {
-                        if let Some(plan) =
-                            plan_grasp_with(&self.robot, &self.target, pos, obs.base, tier)
-                        {
-                            chosen = Some(Ok(plan));
-                            break;
-                        }
-                        if self.moves >= 2 {
-                            continue;
-                        }
-                        let (robot, target) = (&self.robot, &self.target);
-                        let clearance = self.robot.base_radius + 0.03;
-                        let pose = choose_pose(
-                            self.grid.as_ref(),
-                            obs.base,
-                            origin,
-                            xy(pos),
-                            MAX_SHIFT,
-                            clearance,
-                            |b| plan_grasp_with(robot, target, pos, b, tier).is_some(),
-                        );
-                        if let Some(pose) = pose {
-                            chosen = Some(Err(pose));
-                            break;
-                        }
-                    }
-                    match chosen {
-                        Some(Ok(plan)) => {
-                            let motion = ArmMotion::new(
-                                obs.grasp_point,
-                                &obs.arm,
-                                vec![
-                                    Waypoint::new(
-                                        [obs.grasp_point[0], obs.grasp_point[1], plan.pre[2]],
-                                        plan.pitch,
-                                        0.3,
-                                    ),
-                                    Waypoint::new(plan.pre, plan.pitch, 0.3),
-                                    Waypoint::new(plan.grasp, plan.pitch, 0.08),
-                                ],
-                            );
-                            self.plan = Some(plan);
-                            self.phase = Phase::Reach(motion);
-                        }
-                        Some(Err(pose)) => {
-                            self.moves += 1;
-                            self.phase =
-                                Phase::Base(BaseMove::new(pose, self.robot.base_radius, 0.02));
-                        }
-                        None if self.moves >= 2 => {
-                            return SkillCommand::failed(format!(
-                                "{name} is out of reach from here"
-                            ));
-                        }
-                        None => {
-                            return SkillCommand::failed(format!(
-                                "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
-                            ));
-                        }
-                    }
-                }
-                Phase::Base(mv) => match mv.step(obs.base, &obs.lidar) {
-                    BaseStep::Moving(v) => {
-                        return SkillCommand {
-                            base: v,
-                            ..SkillCommand::idle()
-                        };
-                    }
-                    BaseStep::Arrived | BaseStep::Blocked => self.phase = Phase::Plan,
-                },
-                Phase::Reach(motion) => {
-                    // Track the object (it should not move, but if it does, follow it).
-                    let follow = self.plan.as_ref().is_some_and(|plan| {
-                        plan.approach == Approach::TopDown
-                            && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
-                    });
-                    if motion.remaining() == 1 && follow {
-                        let p = obs.target.position;
-                        let z = p[2] + self.target.half_extents[2] + GRASP_GAP;
-                        motion.retarget_last([p[0], p[1], z]);
-                    }
-                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
-                        MotionStep::Moving(q) => {
-                            // A gripper left closed must open before it can close on the object.
-                            let gripper = if obs.gripper.closed {
-                                GripperCommand::Open
-                            } else {
-                                GripperCommand::Keep
-                            };
-                            return SkillCommand { gripper, ..arm(q) };
-                        }
-                        MotionStep::Arrived(q) => {
-                            self.phase = Phase::Close { ticks: 0 };
-                            return SkillCommand {
-                                gripper: GripperCommand::Close,
-                                ..arm(q)
-                            };
-                        }
-                        MotionStep::Unreachable => {
-                            return SkillCommand::failed(format!("the arm cannot reach {name}"));
-                        }
-                        MotionStep::Stalled => {
-                            return SkillCommand::failed(format!(
-                                "the arm stalled reaching for {name}"
-                            ));
-                        }
-                    }
-                }
-                Phase::Close { ticks } => {
-                    *ticks += 1;
-                    match obs.gripper.holding {
-                        Some(id) if id == self.target.id => {
-                            let Some(plan) = &self.plan else {
-                                return SkillCommand::failed("internal: no grasp plan");
-                            };
-                            let points = plan
-                                .lift
-                                .iter()
-                                .map(|p| Waypoint::new(*p, plan.pitch, 0.12))
-                                .collect();
-                            self.phase =
-                                Phase::Lift(ArmMotion::new(obs.grasp_point, &obs.arm, points));
-                            continue;
-                        }
-                        Some(_) => {
-                            return SkillCommand {
-                                gripper: GripperCommand::Open,
-                                ..SkillCommand::failed(format!(
-                                    "grasped something other than {name}"
-                                ))
-                            };
-                        }
-                        None if *ticks < 8 => return SkillCommand::idle(),
-                        None => {
-                            if self.regrasped {
-                                return SkillCommand {
-                                    gripper: GripperCommand::Open,
-                                    ..SkillCommand::failed(format!(
-                                        "the grasp did not take on {name}"
-                                    ))
-                                };
-                            }
-                            self.regrasped = true;
-                            // Re-grasp right at the surface.
-                            let Some(plan) = &mut self.plan else {
-                                return SkillCommand::failed("internal: no grasp plan");
-                            };
-                            let toward = [
-                                plan.grasp[0] - plan.pre[0],
-                                plan.grasp[1] - plan.pre[1],
-                                plan.grasp[2] - plan.pre[2],
-                            ];
-                            let n = (toward[0].powi(2) + toward[1].powi(2) + toward[2].powi(2))
-                                .sqrt()
-                                .max(1e-9);
-                            let closer = [
-                                plan.grasp[0] + toward[0] / n * GRASP_GAP,
-                                plan.grasp[1] + toward[1] / n * GRASP_GAP,
-                                plan.grasp[2] + toward[2] / n * GRASP_GAP,
-                            ];
-                            plan.grasp = closer;
-                            let motion = ArmMotion::new(
-                                obs.grasp_point,
-                                &obs.arm,
-                                vec![Waypoint::new(closer, plan.pitch, 0.05)],
-                            );
-                            self.phase = Phase::Reach(motion);
-                            return SkillCommand {
-                                gripper: GripperCommand::Open,
-                                ..SkillCommand::idle()
-                            };
-                        }
-                    }
-                }
-                Phase::Lift(motion) => {
-                    if obs.gripper.holding != Some(self.target.id) {
-                        return SkillCommand::failed(format!("lost {name} while lifting"));
-                    }
-                    match motion.step(&self.robot.arm, obs.base, &obs.arm, obs.grasp_point) {
-                        MotionStep::Moving(q) => return arm(q),
-                        MotionStep::Arrived(q) => {
-                            return SkillCommand {
-                                status: SkillStatus::Done,
-                                ..arm(q)
-                            };
-                        }
-                        MotionStep::Unreachable | MotionStep::Stalled => {
-                            // Lifted as far as the arm goes: done if it is off its support.
-                            let rest = self.target.position[2];
-                            if obs.target.position[2] >= rest + 0.06 {
-                                return SkillCommand::done();
-                            }
-                            return SkillCommand::failed(format!("cannot lift {name}"));
-                        }
-                    }
-                }
+        run_phases(phase, |phase| match phase {
+            Phase::Plan => self.plan(obs, origin),
+            Phase::Base(mv) => drive(mv, obs, Phase::Plan),
+            Phase::Reach(motion) => self.reach(motion, obs),
+            Phase::Close { ticks } => self.close(ticks, obs),
+            Phase::Lift(motion) => self.lift(motion, obs),
+        })
+    }
+
+    /// Plans a grasp from here and reaches for it, or moves the base first when no grasp is
+    /// reachable.
+    fn plan(&mut self, obs: &SkillObservation, origin: [f64; 2]) -> Turn<Phase> {
+        if obs.gripper.holding.is_some() {
+            return Turn::fail("the gripper already holds something");
+        }
+        let name = &self.target.name;
+        match self.choose(obs, origin) {
+            Some(Ok(plan)) => {
+                let motion = reach_motion(obs, plan.pre, plan.grasp, plan.pitch);
+                self.plan = Some(plan);
+                Turn::Enter(Phase::Reach(motion))
             }
+            Some(Err(pose)) => {
+                self.moves += 1;
+                Turn::Enter(Phase::Base(base_move(pose, &self.robot)))
+            }
+            None if self.moves >= MAX_MOVES => {
+                Turn::fail(format!("{name} is out of reach from here"))
+            }
+            None => Turn::fail(format!(
+                "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
+            )),
         }
     }
-}
 
-fn arm(q: ik::Joints) -> SkillCommand {
-    SkillCommand {
-        arm: ArmCommand::Position(q),
-        ..SkillCommand::idle()
+    /// The grasp to make from the current base pose, or (`Err`) the base pose to move to
+    /// first, trying the approaches tier by tier; `None` when neither is found.
+    fn choose(
+        &self,
+        obs: &SkillObservation,
+        origin: [f64; 2],
+    ) -> Option<Result<GraspPlan, [f64; 3]>> {
+        let pos = obs.target.position;
+        let tiers = approach_tiers(&self.robot, &self.target);
+        for tier in &tiers {
+            if let Some(plan) = plan_grasp_with(&self.robot, &self.target, pos, obs.base, tier) {
+                return Some(Ok(plan));
+            }
+            if self.moves >= MAX_MOVES {
+                continue;
+            }
+            let (robot, target) = (&self.robot, &self.target);
+            let pose = choose_pose(
+                self.grid.as_ref(),
+                obs.base,
+                origin,
+                xy(pos),
+                MAX_SHIFT,
+                move_clearance(&self.robot),
+                |b| plan_grasp_with(robot, target, pos, b, tier).is_some(),
+            );
+            if let Some(pose) = pose {
+                return Some(Err(pose));
+            }
+        }
+        None
+    }
+
+    /// Reaching for the grasp point (following the object should it move); on arrival the
+    /// gripper closes.
+    fn reach(&self, motion: &mut ArmMotion, obs: &SkillObservation) -> Turn<Phase> {
+        let name = &self.target.name;
+        // Track the object (it should not move, but if it does, follow it).
+        let follow = self.plan.as_ref().is_some_and(|plan| {
+            plan.approach == Approach::TopDown
+                && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
+        });
+        if motion.remaining() == 1 && follow {
+            let p = obs.target.position;
+            let z = p[2] + self.target.half_extents[2] + GRASP_GAP;
+            motion.retarget_last([p[0], p[1], z]);
+        }
+        match step_arm(
+            motion,
+            &self.robot,
+            obs,
+            || format!("the arm cannot reach {name}"),
+            || format!("the arm stalled reaching for {name}"),
+        ) {
+            // A gripper left closed must open before it can close on the object.
+            Arm::Moving(q) => Turn::Reply(SkillCommand {
+                gripper: open_if_closed(obs),
+                ..arm(q)
+            }),
+            Arm::Arrived(q) => Turn::Switch(Phase::Close { ticks: 0 }, close_at(q)),
+            Arm::Failed(command) => Turn::Reply(command),
+        }
+    }
+
+    /// Waiting for the grasp to take: lifts what it holds, or grasps again once.
+    fn close(&mut self, ticks: &mut u32, obs: &SkillObservation) -> Turn<Phase> {
+        *ticks += 1;
+        let name = &self.target.name;
+        match obs.gripper.holding {
+            Some(id) if id == self.target.id => {
+                let Some(plan) = &self.plan else {
+                    return Turn::fail("internal: no grasp plan");
+                };
+                let points = plan
+                    .lift
+                    .iter()
+                    .map(|p| Waypoint::new(*p, plan.pitch, 0.12))
+                    .collect();
+                Turn::Enter(Phase::Lift(ArmMotion::new(
+                    obs.grasp_point,
+                    &obs.arm,
+                    points,
+                )))
+            }
+            Some(_) => Turn::Reply(fail_letting_go(format!(
+                "grasped something other than {name}"
+            ))),
+            None if *ticks < 8 => Turn::Reply(SkillCommand::idle()),
+            None => self.regrasp(obs),
+        }
+    }
+
+    /// After a grasp that did not take: once, the grasp point moves closer to the object and
+    /// the gripper opens to close again.
+    fn regrasp(&mut self, obs: &SkillObservation) -> Turn<Phase> {
+        if self.regrasped {
+            return Turn::Reply(fail_letting_go(format!(
+                "the grasp did not take on {}",
+                self.target.name
+            )));
+        }
+        self.regrasped = true;
+        // Re-grasp right at the surface.
+        let Some(plan) = &mut self.plan else {
+            return Turn::fail("internal: no grasp plan");
+        };
+        let toward = [
+            plan.grasp[0] - plan.pre[0],
+            plan.grasp[1] - plan.pre[1],
+            plan.grasp[2] - plan.pre[2],
+        ];
+        let n = (toward[0].powi(2) + toward[1].powi(2) + toward[2].powi(2))
+            .sqrt()
+            .max(1e-9);
+        let closer = [
+            plan.grasp[0] + toward[0] / n * GRASP_GAP,
+            plan.grasp[1] + toward[1] / n * GRASP_GAP,
+            plan.grasp[2] + toward[2] / n * GRASP_GAP,
+        ];
+        plan.grasp = closer;
+        let motion = ArmMotion::new(
+            obs.grasp_point,
+            &obs.arm,
+            vec![Waypoint::new(closer, plan.pitch, 0.05)],
+        );
+        Turn::Switch(Phase::Reach(motion), open_gripper())
+    }
+
+    /// Lifting the held object; done on arrival, or when the arm goes no further with the
+    /// object off its support.
+    fn lift(&self, motion: &mut ArmMotion, obs: &SkillObservation) -> Turn<Phase> {
+        let name = &self.target.name;
+        if obs.gripper.holding != Some(self.target.id) {
+            return Turn::fail(format!("lost {name} while lifting"));
+        }
+        match step_motion(motion, &self.robot.arm, obs) {
+            MotionStep::Moving(q) => Turn::Reply(arm(q)),
+            MotionStep::Arrived(q) => Turn::Reply(SkillCommand {
+                status: SkillStatus::Done,
+                ..arm(q)
+            }),
+            MotionStep::Unreachable | MotionStep::Stalled => {
+                // Lifted as far as the arm goes: done if it is off its support.
+                let rest = self.target.position[2];
+                if obs.target.position[2] >= rest + 0.06 {
+                    return Turn::Reply(SkillCommand::done());
+                }
+                Turn::fail(format!("cannot lift {name}"))
+            }
+        }
     }
 }
