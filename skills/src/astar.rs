@@ -9,7 +9,7 @@
 
 use crate::grid::{Cell, NEIGHBOURS};
 use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+use std::collections::{BTreeMap, BinaryHeap};
 
 /// A grid the search runs on.
 pub trait GridGraph {
@@ -77,99 +77,156 @@ impl PartialOrd for Entry {
     }
 }
 
-/// Searches from `start` to the cheapest of `goals`. Goals outside the grid, impassable goals
-/// and goals with a non-finite or negative cost are ignored. The start must be passable.
-pub fn search<G: GridGraph + ?Sized>(graph: &G, start: Cell, goals: &[Goal]) -> Option<Path> {
-    let (w, h) = graph.size();
-    let inside = |c: Cell| c.0 >= 0 && c.1 >= 0 && (c.0 as usize) < w && (c.1 as usize) < h;
-    if !inside(start) || !graph.passable(start) {
-        return None;
+/// The grid's cells as row-major indices and back.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    w: usize,
+    h: usize,
+}
+
+impl Layout {
+    fn inside(&self, c: Cell) -> bool {
+        c.0 >= 0 && c.1 >= 0 && (c.0 as usize) < self.w && (c.1 as usize) < self.h
     }
-    let n = w * h;
-    let sink = n;
-    let idx = |c: Cell| c.1 as usize * w + c.0 as usize;
-    let cell = |i: usize| ((i % w) as i64, (i / w) as i64);
-    // Terminal cost per goal cell (the cheapest when listed twice) and its goal index.
-    let mut terminal: std::collections::BTreeMap<usize, (f64, usize)> = Default::default();
+
+    fn idx(&self, c: Cell) -> usize {
+        c.1 as usize * self.w + c.0 as usize
+    }
+
+    fn cell(&self, i: usize) -> Cell {
+        ((i % self.w) as i64, (i / self.w) as i64)
+    }
+}
+
+/// Terminal cost per goal cell index (the cheapest when listed twice) and its goal index;
+/// goals outside the grid, impassable or with a non-finite or negative cost are left out.
+fn terminal_costs<G: GridGraph + ?Sized>(
+    graph: &G,
+    layout: Layout,
+    goals: &[Goal],
+) -> BTreeMap<usize, (f64, usize)> {
+    let mut terminal: BTreeMap<usize, (f64, usize)> = Default::default();
     for (gi, goal) in goals.iter().enumerate() {
-        if !inside(goal.cell)
+        if !layout.inside(goal.cell)
             || !goal.cost.is_finite()
             || goal.cost < 0.0
             || !graph.passable(goal.cell)
         {
             continue;
         }
-        let e = terminal.entry(idx(goal.cell)).or_insert((goal.cost, gi));
+        let e = terminal
+            .entry(layout.idx(goal.cell))
+            .or_insert((goal.cost, gi));
         if goal.cost < e.0 {
             *e = (goal.cost, gi);
         }
     }
+    terminal
+}
+
+/// The search's bookkeeping over the cells and the virtual sink.
+struct Frontier {
+    g_cost: Vec<f64>,
+    parent: Vec<usize>,
+    closed: Vec<bool>,
+    heap: BinaryHeap<Entry>,
+}
+
+impl Frontier {
+    fn new(nodes: usize) -> Self {
+        Frontier {
+            g_cost: vec![f64::INFINITY; nodes],
+            parent: vec![usize::MAX; nodes],
+            closed: vec![false; nodes],
+            heap: BinaryHeap::new(),
+        }
+    }
+
+    /// Reaching `node` from `from` at cost `g`: when that is cheaper than known, records it
+    /// and queues `node` at priority `f()`.
+    fn relax(&mut self, node: usize, from: usize, g: f64, f: impl FnOnce() -> f64) {
+        if g < self.g_cost[node] {
+            self.g_cost[node] = g;
+            self.parent[node] = from;
+            self.heap.push(Entry { f: f(), g, node });
+        }
+    }
+
+    /// The cells from the start to `goal_node`, both included.
+    fn path_to(&self, goal_node: usize, layout: Layout) -> Vec<Cell> {
+        let mut cells = vec![layout.cell(goal_node)];
+        let mut cur = goal_node;
+        while self.parent[cur] != usize::MAX {
+            cur = self.parent[cur];
+            cells.push(layout.cell(cur));
+        }
+        cells.reverse();
+        cells
+    }
+}
+
+/// Searches from `start` to the cheapest of `goals`. Goals outside the grid, impassable goals
+/// and goals with a non-finite or negative cost are ignored. The start must be passable.
+pub fn search<G: GridGraph + ?Sized>(graph: &G, start: Cell, goals: &[Goal]) -> Option<Path> {
+    let (w, h) = graph.size();
+    let layout = Layout { w, h };
+    if !layout.inside(start) || !graph.passable(start) {
+        return None;
+    }
+    let n = w * h;
+    let sink = n;
+    let terminal = terminal_costs(graph, layout, goals);
     if terminal.is_empty() {
         return None;
     }
-    let goal_list: Vec<(Cell, f64)> = terminal.iter().map(|(&i, &(c, _))| (cell(i), c)).collect();
+    let goal_list: Vec<(Cell, f64)> = terminal
+        .iter()
+        .map(|(&i, &(c, _))| (layout.cell(i), c))
+        .collect();
     let heuristic = |c: Cell| {
         goal_list
             .iter()
             .map(|&(g, cost)| octile(c, g) + cost)
             .fold(f64::INFINITY, f64::min)
     };
-    let mut g_cost = vec![f64::INFINITY; n + 1];
-    let mut parent = vec![usize::MAX; n + 1];
-    let mut closed = vec![false; n + 1];
-    let mut heap = BinaryHeap::new();
-    let s = idx(start);
-    g_cost[s] = 0.0;
-    heap.push(Entry {
+    let mut frontier = Frontier::new(n + 1);
+    let s = layout.idx(start);
+    frontier.g_cost[s] = 0.0;
+    frontier.heap.push(Entry {
         f: heuristic(start),
         g: 0.0,
         node: s,
     });
-    while let Some(Entry { g, node, .. }) = heap.pop() {
-        if closed[node] || g > g_cost[node] {
+    while let Some(Entry { g, node, .. }) = frontier.heap.pop() {
+        if frontier.closed[node] || g > frontier.g_cost[node] {
             continue;
         }
-        closed[node] = true;
+        frontier.closed[node] = true;
         if node == sink {
-            let goal_node = parent[sink];
-            let mut cells = vec![cell(goal_node)];
-            let mut cur = goal_node;
-            while parent[cur] != usize::MAX {
-                cur = parent[cur];
-                cells.push(cell(cur));
-            }
-            cells.reverse();
+            let goal_node = frontier.parent[sink];
             let goal = terminal.get(&goal_node).map_or(0, |&(_, gi)| gi);
             return Some(Path {
-                cells,
+                cells: frontier.path_to(goal_node, layout),
                 cost: g,
                 goal,
             });
         }
-        let c = cell(node);
+        let c = layout.cell(node);
         if let Some(&(tc, _)) = terminal.get(&node) {
             let ng = g + tc;
-            if ng < g_cost[sink] {
-                g_cost[sink] = ng;
-                parent[sink] = node;
-                heap.push(Entry {
-                    f: ng,
-                    g: ng,
-                    node: sink,
-                });
-            }
+            frontier.relax(sink, node, ng, || ng);
         }
         for (dx, dy) in NEIGHBOURS {
             let nc = (c.0 + dx, c.1 + dy);
-            if !inside(nc) || !graph.passable(nc) {
+            if !layout.inside(nc) || !graph.passable(nc) {
                 continue;
             }
             let diagonal = dx != 0 && dy != 0;
             if diagonal && !(graph.passable((c.0 + dx, c.1)) && graph.passable((c.0, c.1 + dy))) {
                 continue;
             }
-            let ni = idx(nc);
-            if closed[ni] {
+            let ni = layout.idx(nc);
+            if frontier.closed[ni] {
                 continue;
             }
             let step = if diagonal {
@@ -178,15 +235,7 @@ pub fn search<G: GridGraph + ?Sized>(graph: &G, start: Cell, goals: &[Goal]) -> 
                 1.0
             };
             let ng = g + step * (1.0 + graph.penalty(nc).max(0.0));
-            if ng < g_cost[ni] {
-                g_cost[ni] = ng;
-                parent[ni] = node;
-                heap.push(Entry {
-                    f: ng + heuristic(nc),
-                    g: ng,
-                    node: ni,
-                });
-            }
+            frontier.relax(ni, node, ng, || ng + heuristic(nc));
         }
     }
     None

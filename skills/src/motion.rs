@@ -129,14 +129,7 @@ impl ArmMotion {
     ) -> MotionStep {
         let dt = 1.0 / CONTROL_HZ as f64;
         let Some(&target) = self.waypoints.front() else {
-            let local = world_to_base(base, self.reference);
-            return match ik::solve_near(arm, local, self.ref_pitch, self.lift, &self.last_q) {
-                Some(s) => {
-                    self.last_q = s;
-                    MotionStep::Arrived(s)
-                }
-                None => MotionStep::Unreachable,
-            };
+            return self.hold(arm, base);
         };
         let target_local = world_to_base(base, target.point);
         if self.seg_lift.is_none() {
@@ -148,57 +141,12 @@ impl ArmMotion {
             }
         }
         if self.jumping {
-            // Joint-space move straight to the segment's end.
-            let lift = self.seg_lift.unwrap_or(q[0]);
-            let Some(s) = ik::solve_near(arm, target_local, target.pitch, lift, q) else {
-                return MotionStep::Unreachable;
-            };
-            self.last_q = s;
-            self.lift = s[0];
-            if dist3(grasp, target.point) <= self.tolerance && ik::joint_distance(q, &s) < 0.02 {
-                self.jumping = false;
-                self.reference = target.point;
-                self.ref_pitch = target.pitch;
-                return self.finish_segment(s);
-            }
-            self.waiting += 1;
-            if self.waiting > 2 * STALL_TICKS {
-                return MotionStep::Stalled;
-            }
-            return MotionStep::Moving(s);
+            return self.jump(arm, target, target_local, q, grasp);
         }
         if dist3(grasp, self.reference) <= self.lag_limit {
-            let left = dist3(self.reference, target.point);
-            let pitch_left = (target.pitch - self.ref_pitch).abs();
-            let frac_pos = if left > 1e-9 {
-                (target.speed.max(0.01) * dt / left).min(1.0)
-            } else {
-                1.0
-            };
-            let frac_pitch = if pitch_left > 1e-9 {
-                (PITCH_RATE * dt / pitch_left).min(1.0)
-            } else {
-                1.0
-            };
-            let frac = frac_pos.min(frac_pitch);
-            for i in 0..3 {
-                self.reference[i] += frac * (target.point[i] - self.reference[i]);
-            }
-            self.ref_pitch += frac * (target.pitch - self.ref_pitch);
-            if frac >= 1.0 {
-                self.reference = target.point;
-                self.ref_pitch = target.pitch;
-            }
+            self.advance_reference(target, dt);
         }
-        let lift_goal = self.seg_lift.unwrap_or(self.lift);
-        let lift_des = move_toward(self.lift, lift_goal, 0.9 * arm.limits[0].max_velocity * dt);
-        let local = world_to_base(base, self.reference);
-        let prev = self.last_q;
-        let solved = ik::solve_at_lift(arm, local, self.ref_pitch, lift_des)
-            .into_iter()
-            .min_by(|a, b| ik::joint_distance(a, &prev).total_cmp(&ik::joint_distance(b, &prev)))
-            .or_else(|| ik::solve_near(arm, local, self.ref_pitch, lift_des, &prev));
-        let Some(s) = solved else {
+        let Some(s) = self.solve_reference(arm, base, dt) else {
             self.jumping = true;
             self.waiting = 0;
             let lift = self.seg_lift.unwrap_or(q[0]);
@@ -224,6 +172,87 @@ impl ArmMotion {
             return MotionStep::Stalled;
         }
         MotionStep::Moving(s)
+    }
+
+    /// No waypoint is left: hold the arm at the reference.
+    fn hold(&mut self, arm: &ArmSpec, base: [f64; 3]) -> MotionStep {
+        let local = world_to_base(base, self.reference);
+        match ik::solve_near(arm, local, self.ref_pitch, self.lift, &self.last_q) {
+            Some(s) => {
+                self.last_q = s;
+                MotionStep::Arrived(s)
+            }
+            None => MotionStep::Unreachable,
+        }
+    }
+
+    /// The reference could not be solved: a joint-space move straight to the segment's end
+    /// (`target`, at `target_local` in the base frame).
+    fn jump(
+        &mut self,
+        arm: &ArmSpec,
+        target: Waypoint,
+        target_local: [f64; 3],
+        q: &Joints,
+        grasp: [f64; 3],
+    ) -> MotionStep {
+        // Joint-space move straight to the segment's end.
+        let lift = self.seg_lift.unwrap_or(q[0]);
+        let Some(s) = ik::solve_near(arm, target_local, target.pitch, lift, q) else {
+            return MotionStep::Unreachable;
+        };
+        self.last_q = s;
+        self.lift = s[0];
+        if dist3(grasp, target.point) <= self.tolerance && ik::joint_distance(q, &s) < 0.02 {
+            self.jumping = false;
+            self.reference = target.point;
+            self.ref_pitch = target.pitch;
+            return self.finish_segment(s);
+        }
+        self.waiting += 1;
+        if self.waiting > 2 * STALL_TICKS {
+            return MotionStep::Stalled;
+        }
+        MotionStep::Moving(s)
+    }
+
+    /// Advances the reference point and pitch towards `target` by one tick at the segment's
+    /// speed and the pitch rate (whichever is the smaller step), snapping onto it at the end.
+    fn advance_reference(&mut self, target: Waypoint, dt: f64) {
+        let left = dist3(self.reference, target.point);
+        let pitch_left = (target.pitch - self.ref_pitch).abs();
+        let frac_pos = if left > 1e-9 {
+            (target.speed.max(0.01) * dt / left).min(1.0)
+        } else {
+            1.0
+        };
+        let frac_pitch = if pitch_left > 1e-9 {
+            (PITCH_RATE * dt / pitch_left).min(1.0)
+        } else {
+            1.0
+        };
+        let frac = frac_pos.min(frac_pitch);
+        for i in 0..3 {
+            self.reference[i] += frac * (target.point[i] - self.reference[i]);
+        }
+        self.ref_pitch += frac * (target.pitch - self.ref_pitch);
+        if frac >= 1.0 {
+            self.reference = target.point;
+            self.ref_pitch = target.pitch;
+        }
+    }
+
+    /// Joints that put the grasp point at the reference, with the torso lift moving towards the
+    /// segment's no faster than it can follow, nearest the last command.
+    fn solve_reference(&self, arm: &ArmSpec, base: [f64; 3], dt: f64) -> Option<Joints> {
+        let lift_goal = self.seg_lift.unwrap_or(self.lift);
+        let lift_des = move_toward(self.lift, lift_goal, 0.9 * arm.limits[0].max_velocity * dt);
+        let local = world_to_base(base, self.reference);
+        let prev = self.last_q;
+        ik::solve_at_lift(arm, local, self.ref_pitch, lift_des)
+            .into_iter()
+            .min_by(|a, b| ik::joint_distance(a, &prev).total_cmp(&ik::joint_distance(b, &prev)))
+            .or_else(|| ik::solve_near(arm, local, self.ref_pitch, lift_des, &prev))
     }
 
     fn finish_segment(&mut self, s: Joints) -> MotionStep {
