@@ -177,7 +177,7 @@ fn play(
     experiment.tasks = vec![chosen];
     experiment.config = experiment
         .config
-        .with_planner(crate::plugins::interactive::NAME, Default::default())
+        .with_planner(homie_planners::interactive::NAME, Default::default())
         .with_trials(1)
         .with_workers(1);
     let directory = out.unwrap_or_else(|| experiment.config.output().join("play"));
@@ -275,14 +275,14 @@ fn validate(
 }
 
 fn emmoe(command: EmmoeCommand) -> Result<String, CliError> {
-    use crate::emmoe::{EmmoeError, ScoreMode};
+    use homie_emmoe::{EmmoeError, ScoreMode};
     let failure = |error: EmmoeError| match error {
         EmmoeError::Write { .. } => CliError::Run(error.to_string()),
         _ => CliError::Input(error.to_string()),
     };
     match command {
-        EmmoeCommand::Import { data, names, out } => crate::emmoe::import(&data, &names, &out)
-            .map(|report| crate::emmoe::render_import(&report))
+        EmmoeCommand::Import { data, names, out } => homie_emmoe::import(&data, &names, &out)
+            .map(|report| homie_emmoe::render_import(&report))
             .map_err(failure),
         EmmoeCommand::Score {
             exp,
@@ -296,13 +296,13 @@ fn emmoe(command: EmmoeCommand) -> Result<String, CliError> {
             } else {
                 ScoreMode::Corrected
             };
-            let report = crate::emmoe::score(&exp, &data, &names, mode).map_err(failure)?;
+            let report = homie_emmoe::score(&exp, &data, &names, mode).map_err(failure)?;
             if json {
                 serde_json::to_string_pretty(&report)
                     .map(|text| text + "\n")
                     .map_err(|e| CliError::Run(format!("cannot encode the report: {e}")))
             } else {
-                Ok(crate::emmoe::render_table(&report))
+                Ok(homie_emmoe::render_table(&report))
             }
         }
     }
@@ -383,7 +383,6 @@ fn actions_text(actions: &[homie_plugin_api::Action]) -> String {
 
 /// The table of `homie plugins list`.
 pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliError> {
-    use homie_plugin_api::Planner;
     let mut rows = vec![plugin_row(
         "name",
         "transport",
@@ -392,34 +391,13 @@ pub fn plugins_table(config: Option<&std::path::Path>) -> Result<String, CliErro
         "api",
         "actions",
     )];
-    // Every built-in planner; `scripted`, `replay` and `llm` need settings to be built, so
-    // placeholders stand in.
-    let planners = crate::plugins::builtin_planner_names()
-        .into_iter()
-        .filter_map(|name| match name {
-            "scripted" => {
-                Some(Box::new(homie_planners::ScriptedPlanner::new(Vec::new())) as Box<dyn Planner>)
-            }
-            crate::plugins::replay::NAME => {
-                Some(Box::new(crate::plugins::replay::ReplayPlanner::new("")) as Box<dyn Planner>)
-            }
-            homie_llm::NAME => homie_llm::LlmPlanner::new(
-                homie_llm::LlmSettings::new("http://127.0.0.1/v1", "any"),
-                None,
-            )
-            .ok()
-            .map(|planner| Box::new(planner) as Box<dyn Planner>),
-            _ => crate::plugins::builtin_planner(name, &homie_planners::PlannerOptions::new()).ok(),
-        });
-    for planner in planners {
-        let info = planner.info();
-        let name = info.name.to_lowercase();
+    for planner in crate::plugins::builtin_planners() {
         rows.push(plugin_row(
-            &name,
+            planner.name,
             "builtin",
             "planner",
-            &info.version,
-            &info.api_version.to_string(),
+            planner.version,
+            &homie_plugin_api::API_VERSION.to_string(),
             "plans",
         ));
     }

@@ -14,23 +14,7 @@ use crate::scene::Scene;
 use crate::world::{EntityId, World};
 use std::collections::BTreeMap;
 
-/// Canonical form of a name for comparison.
-pub fn normalize(name: &str) -> String {
-    let trimmed = name
-        .trim()
-        .trim_matches(|c: char| matches!(c, '"' | '\'' | '`' | '.' | '*'))
-        .trim()
-        .to_lowercase();
-    let words: Vec<&str> = trimmed
-        .split(|c: char| c.is_whitespace() || c == '_' || c == '-')
-        .filter(|w| !w.is_empty())
-        .collect();
-    let words = match words.split_first() {
-        Some((&"the", rest)) if !rest.is_empty() => rest,
-        _ => &words[..],
-    };
-    words.join("_")
-}
+pub use homie_plugin_api::text::normalize;
 
 /// How well a name matches an entity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -141,14 +125,6 @@ mod tests {
     use super::*;
     use crate::world::tests::apartment;
     use homie_plugin_api::RobotSpec;
-
-    #[test]
-    fn normalization_ignores_case_spacing_and_articles() {
-        assert_eq!(normalize("  The Living Room "), "living_room");
-        assert_eq!(normalize("`kitchen-table`"), "kitchen_table");
-        assert_eq!(normalize("Short_Can."), "short_can");
-        assert_eq!(normalize("the"), "the");
-    }
 
     #[test]
     fn names_beat_aliases_beat_categories() {

@@ -5,7 +5,6 @@
 
 pub mod cli;
 pub mod conformance;
-pub mod emmoe;
 pub mod experiment;
 pub mod goals;
 pub mod ground;

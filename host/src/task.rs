@@ -28,13 +28,7 @@ use std::sync::Arc;
 use toml::Spanned;
 
 /// Attribute names a task may carry (EMMOE's five).
-pub const ATTRIBUTES: [&str; 5] = [
-    "short-horizon",
-    "long-horizon",
-    "open-ended",
-    "logical",
-    "human-style",
-];
+pub use homie_metrics::ATTRIBUTES;
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]

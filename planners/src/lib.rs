@@ -9,27 +9,30 @@
 //!   and for reproducing a recorded run.
 //! - [`symbolic::SymbolicPlanner`] (`symbolic`): a goal-informed classical planner that finds
 //!   things by exploring and plans from the goal conditions; the strong non-LLM baseline.
+//! - [`replay::ReplayPlanner`] (`replay`): answers with an earlier run's recorded responses, to
+//!   re-execute one plan with other skills or another seed.
+//! - [`interactive::InteractivePlanner`] (`interactive`): a person at the terminal is the
+//!   planner.
 //!
-//! [`builtin_planner`] builds any of them by name from string options.
+//! [`registry`] lists them; [`builtin_planner`] builds any of them by name from string options.
 
+pub mod interactive;
 pub mod oracle;
+pub mod registry;
+pub mod replay;
 pub mod scripted;
 pub mod symbolic;
 
 use homie_plugin_api::Planner;
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 pub use oracle::OraclePlanner;
 pub use scripted::{ScriptError, ScriptedPlanner};
 pub use symbolic::SymbolicPlanner;
 
-/// Names accepted by [`builtin_planner`].
-const NAMES: &[&str] = &["oracle", "scripted", "symbolic"];
-
 /// The names of the built-in planners, in the order they are documented.
-pub fn builtin_planner_names() -> &'static [&'static str] {
-    NAMES
+pub fn builtin_planner_names() -> Vec<&'static str> {
+    registry::PLANNERS.iter().map(|entry| entry.name).collect()
 }
 
 /// String options for a built-in planner (`key = value`), e.g. `script = runs/answers.txt` for
@@ -86,7 +89,7 @@ impl<K: Into<String>, V: Into<String>> FromIterator<(K, V)> for PlannerOptions {
 #[derive(Debug, thiserror::Error)]
 pub enum RegistryError {
     /// No built-in planner has this name.
-    #[error("unknown planner `{name}` (built-in planners: {})", NAMES.join(", "))]
+    #[error("unknown planner `{name}` (built-in planners: {})", builtin_planner_names().join(", "))]
     UnknownPlanner {
         /// The name asked for.
         name: String,
@@ -122,53 +125,17 @@ fn accepted_list(accepted: &[&str]) -> String {
     }
 }
 
-fn check_options(
-    planner: &'static str,
-    options: &PlannerOptions,
-    accepted: &'static [&'static str],
-) -> Result<(), RegistryError> {
-    match options.iter().find(|(key, _)| !accepted.contains(key)) {
-        Some((option, _)) => Err(RegistryError::UnknownOption {
-            planner,
-            option: option.to_string(),
-            accepted,
-        }),
-        None => Ok(()),
-    }
-}
-
-/// Builds the built-in planner `name` (case-insensitive; see [`builtin_planner_names`]).
-///
-/// - `oracle` takes no options.
-/// - `scripted` needs `script`, the path of a script file (format: [`scripted`]).
-/// - `symbolic` takes no options.
-///
-/// Unknown options are rejected so that typos do not go unnoticed.
+/// Builds the built-in planner `name` (case-insensitive; see [`registry::PLANNERS`] for each
+/// planner's options). Unknown options are rejected so that typos do not go unnoticed.
 pub fn builtin_planner(
     name: &str,
     options: &PlannerOptions,
 ) -> Result<Box<dyn Planner>, RegistryError> {
-    match name.trim().to_ascii_lowercase().as_str() {
-        "oracle" => {
-            check_options("oracle", options, &[])?;
-            Ok(Box::new(OraclePlanner::new()))
-        }
-        "scripted" => {
-            check_options("scripted", options, &["script"])?;
-            let path = options.get("script").ok_or(RegistryError::MissingOption {
-                planner: "scripted",
-                option: "script",
-            })?;
-            Ok(Box::new(ScriptedPlanner::from_file(PathBuf::from(path))?))
-        }
-        "symbolic" => {
-            check_options("symbolic", options, &[])?;
-            Ok(Box::new(SymbolicPlanner::new()))
-        }
-        _ => Err(RegistryError::UnknownPlanner {
+    registry::find(name)
+        .ok_or_else(|| RegistryError::UnknownPlanner {
             name: name.to_string(),
-        }),
-    }
+        })?
+        .planner(options)
 }
 
 #[cfg(test)]
@@ -194,7 +161,10 @@ mod tests {
 
     #[test]
     fn registry_lists_its_names() {
-        assert_eq!(builtin_planner_names(), &["oracle", "scripted", "symbolic"]);
+        assert_eq!(
+            builtin_planner_names(),
+            ["oracle", "scripted", "symbolic", "replay", "interactive"]
+        );
         for name in builtin_planner_names() {
             let err = builtin_planner(name, &PlannerOptions::new().with("bogus", "1"));
             assert!(
@@ -210,7 +180,10 @@ mod tests {
         assert!(matches!(err, Some(RegistryError::UnknownPlanner { .. })));
         assert_eq!(
             err.map(|e| e.to_string()).as_deref(),
-            Some("unknown planner `gpt` (built-in planners: oracle, scripted, symbolic)")
+            Some(
+                "unknown planner `gpt` (built-in planners: oracle, scripted, symbolic, replay, \
+                 interactive)"
+            )
         );
         let err = builtin_planner("scripted", &PlannerOptions::new()).err();
         assert!(matches!(

@@ -40,3 +40,13 @@ pub use trial::{
     task_progress,
 };
 pub use usage::UsageSummary;
+
+/// The attributes a task may carry, EMMOE's five groups (a task has several): SR and the other
+/// metrics are reported per attribute.
+pub const ATTRIBUTES: [&str; 5] = [
+    "short-horizon",
+    "long-horizon",
+    "open-ended",
+    "logical",
+    "human-style",
+];

@@ -1,16 +1,15 @@
 //! Plugins the host drives: skills bound to actions and the planner. This module holds the
-//! built-in transport (trait objects from a compile-time registry) and the guard that contains a
+//! built-in transport (trait objects from compile-time registries: [`builtin_planners`] and
+//! `homie_skills`), the skill set, and the guard that contains a
 //! plugin's panics; [`process`] (child processes), [`native`] (dynamic libraries loaded
 //! in-process) and WebAssembly components (the `homie-wasm` crate, cargo feature `wasm`) are the
 //! transports for plugins from outside, which [`spec::PluginSpec`] opens uniformly and
 //! [`manifest`] describes.
 
 pub mod entry;
-pub mod interactive;
 pub mod manifest;
 pub mod native;
 pub mod process;
-pub mod replay;
 pub mod spec;
 
 pub use spec::{Description, Plugin, PluginSpec, Role, Transport};
@@ -226,46 +225,51 @@ impl SkillSet {
     }
 }
 
-/// The names of the built-in planners: those of `homie-planners`, the host's `replay` (which
-/// reads the host's own journals) and `interactive` (a person at the terminal), and `llm` (a
-/// language model behind an OpenAI-compatible endpoint, configured by the `[llm]` section).
-pub fn builtin_planner_names() -> Vec<&'static str> {
-    let mut names = homie_planners::builtin_planner_names().to_vec();
-    names.extend([replay::NAME, interactive::NAME, homie_llm::NAME]);
-    names
+/// A built-in planner, as listed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BuiltinPlanner {
+    /// Its name in configurations.
+    pub name: &'static str,
+    /// What it is, in a line.
+    pub description: &'static str,
+    /// Its version.
+    pub version: &'static str,
 }
 
-/// Builds a built-in planner by name.
+/// Every built-in planner: those of `homie-planners` ([`homie_planners::registry`]), built from
+/// `[planner.options]`, and `llm` (a language model behind an OpenAI-compatible endpoint), built
+/// from the `[llm]` section.
+pub fn builtin_planners() -> Vec<BuiltinPlanner> {
+    homie_planners::registry::PLANNERS
+        .iter()
+        .map(|entry| BuiltinPlanner {
+            name: entry.name,
+            description: entry.description,
+            version: entry.version,
+        })
+        .chain([BuiltinPlanner {
+            name: homie_llm::NAME,
+            description: homie_llm::DESCRIPTION,
+            version: homie_llm::VERSION,
+        }])
+        .collect()
+}
+
+/// The names of the built-in planners ([`builtin_planners`]).
+pub fn builtin_planner_names() -> Vec<&'static str> {
+    builtin_planners().iter().map(|p| p.name).collect()
+}
+
+/// Builds a built-in planner other than `llm` by name from its options.
 pub fn builtin_planner(
     name: &str,
     options: &homie_planners::PlannerOptions,
 ) -> Result<Box<dyn Planner>, PluginError> {
-    if name.trim().eq_ignore_ascii_case(interactive::NAME) {
-        if let Some((key, _)) = options.iter().next() {
-            return Err(PluginError::Planner(format!(
-                "planner `interactive` takes no options (found `{key}`)"
-            )));
-        }
-        return Ok(Box::new(interactive::InteractivePlanner::stdio()));
-    }
     if name.trim().eq_ignore_ascii_case(homie_llm::NAME) {
         return Err(PluginError::Planner(
             "planner `llm` is configured by the [llm] section of an experiment, not by options"
                 .to_string(),
         ));
-    }
-    if name.trim().eq_ignore_ascii_case(replay::NAME) {
-        let run = options.get("run").ok_or_else(|| {
-            PluginError::Planner(
-                "planner `replay` needs the option `run` (an earlier run directory)".to_string(),
-            )
-        })?;
-        if let Some((key, _)) = options.iter().find(|(key, _)| *key != "run") {
-            return Err(PluginError::Planner(format!(
-                "planner `replay` does not take the option `{key}` (it takes: run)"
-            )));
-        }
-        return Ok(Box::new(replay::ReplayPlanner::new(run)));
     }
     homie_planners::builtin_planner(name, options).map_err(|e| PluginError::Planner(e.to_string()))
 }

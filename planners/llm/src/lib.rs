@@ -42,6 +42,13 @@ mod scripted_server;
 /// [`PlannerInfo`]: homie_plugin_api::PlannerInfo
 pub const NAME: &str = "llm";
 
+/// What the planner is, in a line (for listings).
+pub const DESCRIPTION: &str =
+    "asks a language model behind an OpenAI-compatible endpoint (the [llm] section)";
+
+/// The planner's version.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
 pub use cache::{CacheError, ResponseCache};
 pub use planner::LlmPlanner;
 pub use settings::{LlmSettings, Price, SettingsError};

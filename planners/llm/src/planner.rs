@@ -76,7 +76,7 @@ impl Planner for LlmPlanner {
     fn info(&self) -> PlannerInfo {
         PlannerInfo {
             name: crate::NAME.to_string(),
-            version: env!("CARGO_PKG_VERSION").to_string(),
+            version: crate::VERSION.to_string(),
             api_version: API_VERSION,
             privileged: false,
             goal_informed: false,

@@ -1,7 +1,7 @@
 //! Importing EMMOE-100 into homie: `data/{train,test}/<id>/{info.txt,keypath.json}` and
 //! `name_dict.txt` become
 //!
-//! - `out/tasks/train.toml` and `out/tasks/test.toml`: homie task files (see [`crate::task`])
+//! - `out/tasks/train.toml` and `out/tasks/test.toml`: homie task files (`scenes/README.md`)
 //!   with the instruction, split (ids 1–90 train, the rest test), attributes (from the
 //!   authors' lists), keypaths and the expert path (`info.txt`'s subtasks, `[End]` included),
 //!   every name replaced by its canonical name from `name_dict.txt`;

@@ -1,11 +1,11 @@
 //! The original EMMOE-100 files: import of the fixture in `tests/fixtures/emmoe` and scoring of
 //! its runs in both modes, against numbers worked out by hand.
 
-use homie::emmoe::{self, EmmoeError, ScoreMode, ScoreReport, SplitScore};
+use homie_emmoe::{self as emmoe, EmmoeError, ScoreMode, ScoreReport, SplitScore};
 use std::path::{Path, PathBuf};
 
 fn fixture() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/emmoe")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/emmoe")
 }
 
 fn run(mode: ScoreMode) -> ScoreReport {

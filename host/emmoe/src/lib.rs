@@ -1,5 +1,8 @@
+//! # homie-emmoe
+//!
 //! The original EMMOE-100 benchmark files: importing its tasks into homie's task format and
-//! scoring runs of the original system (`shared/EMMOE.md` §3 and §4).
+//! scoring runs of the original system (`docs/emmoe.md`). A dataset tool beside the runtime: it
+//! depends on the plugin API and the metrics only, never on the simulator.
 //!
 //! The original layout:
 //!
@@ -181,7 +184,7 @@ const ATTRIBUTE_IDS: [(&str, &[u32]); 5] = [
     ),
 ];
 
-/// The homie attributes (see [`crate::task::ATTRIBUTES`]) of EMMOE-100 task `id`, in the order
+/// The homie attributes (see [`homie_metrics::ATTRIBUTES`]) of EMMOE-100 task `id`, in the order
 /// of that list; empty for ids outside 1–100.
 pub fn attributes_of(id: i64) -> Vec<String> {
     ATTRIBUTE_IDS
@@ -267,7 +270,7 @@ mod tests {
             let long = attributes.iter().any(|a| a == "long-horizon");
             assert!(short != long, "task {id} must be exactly one of short/long");
             for a in &attributes {
-                assert!(crate::task::ATTRIBUTES.contains(&a.as_str()), "{a}");
+                assert!(homie_metrics::ATTRIBUTES.contains(&a.as_str()), "{a}");
             }
         }
         assert!(attributes_of(0).is_empty());

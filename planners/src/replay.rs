@@ -13,10 +13,10 @@
 //! here), the recorded answers still come in their recorded order; when they run out, the
 //! planner answers with an error, which ends that trial with the reason recorded.
 
-use crate::journal::JournalLine;
 use homie_plugin_api::{
     API_VERSION, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, TrialStart,
 };
+use serde::Deserialize;
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 
@@ -50,6 +50,27 @@ impl ReplayPlanner {
     }
 }
 
+/// What the replay planner reads of a journal line: the responses of a round's asks; every other
+/// line and field is passed over (the journal format is the host's, `docs/architecture.md`).
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+enum JournalView {
+    /// A round, with its asks.
+    Round {
+        /// The round's asks, in order.
+        asks: Vec<AskView>,
+    },
+    /// The start or the end of the trial.
+    #[serde(other)]
+    Other,
+}
+
+/// One recorded ask: the planner's response (`None`: the planner failed instead).
+#[derive(Debug, Deserialize)]
+struct AskView {
+    response: Option<String>,
+}
+
 /// Every ask's recorded response in a journal, in order.
 fn recorded_answers(path: &Path) -> Result<VecDeque<Option<String>>, PluginError> {
     let text = std::fs::read_to_string(path).map_err(|e| {
@@ -57,15 +78,15 @@ fn recorded_answers(path: &Path) -> Result<VecDeque<Option<String>>, PluginError
     })?;
     let mut answers = VecDeque::new();
     for (index, line) in text.lines().enumerate() {
-        let entry: JournalLine = serde_json::from_str(line).map_err(|e| {
+        let entry: JournalView = serde_json::from_str(line).map_err(|e| {
             PluginError::InvalidRequest(format!(
                 "replay: {}:{}: not a journal line: {e}",
                 path.display(),
                 index + 1
             ))
         })?;
-        if let JournalLine::Round(round) = entry {
-            answers.extend(round.asks.into_iter().map(|ask| ask.response));
+        if let JournalView::Round { asks } = entry {
+            answers.extend(asks.into_iter().map(|ask| ask.response));
         }
     }
     Ok(answers)
@@ -100,5 +121,33 @@ impl Planner for ReplayPlanner {
                 self.journal.display()
             ))),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_answers_are_the_rounds_asks_in_order() {
+        let path = std::env::temp_dir().join(format!("homie-replay-{}.jsonl", std::process::id()));
+        let journal = [
+            r#"{"kind":"start","task":"t001","trial":0}"#,
+            r#"{"kind":"round","round":1,"asks":[{"prompt":"p","response":"x","parse_error":"bad"},{"prompt":"p","response":"[End]"}]}"#,
+            r#"{"kind":"round","round":2,"asks":[{"prompt":"p","response":null}]}"#,
+            r#"{"kind":"end","end":{"reason":"planner_end"}}"#,
+        ];
+        std::fs::write(&path, journal.join("\n")).expect("write journal");
+        let answers = recorded_answers(&path);
+        std::fs::write(&path, "{\"kind\":\"round\"}\n").expect("rewrite journal");
+        let bad = recorded_answers(&path);
+        std::fs::remove_file(&path).expect("remove journal");
+        let answers: Vec<Option<String>> = answers.expect("reads").into_iter().collect();
+        assert_eq!(
+            answers,
+            [Some("x".to_string()), Some("[End]".to_string()), None]
+        );
+        let bad = bad.expect_err("a round without asks").to_string();
+        assert!(bad.contains(":1: not a journal line"), "{bad}");
     }
 }

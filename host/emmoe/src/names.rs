@@ -19,7 +19,7 @@
 //!   ([`SharedAlias`]) and resolved by [`NameDict::resolve`].
 
 use super::Problem;
-use crate::ground::normalize;
+use homie_plugin_api::text::normalize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
