@@ -14,6 +14,7 @@
 //! - Skills run at the control rate ([`CONTROL_HZ`]); the host steps physics at [`PHYSICS_HZ`].
 
 pub mod action;
+pub mod digest;
 pub mod error;
 pub mod ffi;
 pub mod kinematics;

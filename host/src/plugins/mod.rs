@@ -87,12 +87,8 @@ pub enum PluginError {
 
 /// The lower-case hex sha256 of a file.
 pub fn file_sha256(path: &std::path::Path) -> std::io::Result<String> {
-    use sha2::{Digest, Sha256};
     let bytes = std::fs::read(path)?;
-    Ok(Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect())
+    Ok(homie_plugin_api::digest::sha256_hex([bytes.as_slice()]))
 }
 
 /// Runs a plugin call, turning a panic into an error message.

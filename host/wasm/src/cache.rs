@@ -9,6 +9,7 @@
 
 use crate::Loaded;
 use crate::engine::config_hash;
+use homie_plugin_api::digest::sha256_hex;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use wasmtime::Engine;
@@ -28,18 +29,16 @@ pub(crate) fn directory(explicit: Option<&Path>) -> Option<PathBuf> {
         .map(|home| PathBuf::from(home).join(".cache").join("homie"))
 }
 
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// The cache key of `bytes` compiled by `engine`.
 pub(crate) fn key(engine: &Engine, bytes: &[u8]) -> String {
-    let mut hasher = Sha256::new();
-    hasher.update(crate::WASMTIME_VERSION.as_bytes());
-    hasher.update([0]);
-    hasher.update(config_hash(engine).to_le_bytes());
-    hasher.update(Sha256::digest(bytes));
-    hex(&hasher.finalize())
+    let config = config_hash(engine).to_le_bytes();
+    let component = Sha256::digest(bytes);
+    sha256_hex([
+        crate::WASMTIME_VERSION.as_bytes(),
+        &[0],
+        config.as_slice(),
+        component.as_slice(),
+    ])
 }
 
 /// Compiles `bytes`, or deserializes them from the cache under `root` when present there.
@@ -98,7 +97,7 @@ fn read_cached(engine: &Engine, code: &Path, sum: &Path) -> Result<Option<Compon
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
         Err(e) => return Err(format!("cannot read {}: {e}", code.display())),
     };
-    if hex(&Sha256::digest(&data)) != expected {
+    if sha256_hex([data.as_slice()]) != expected {
         return Err("checksum mismatch (corrupted or partly written)".into());
     }
     deserialize(engine, &data).map(Some)
@@ -127,7 +126,7 @@ fn write_cached(component: &Component, dir: &Path, code: &Path, sum: &Path) -> R
     let result = (|| {
         std::fs::write(&code_tmp, &data)?;
         std::fs::rename(&code_tmp, code)?;
-        std::fs::write(&sum_tmp, hex(&Sha256::digest(&data)))?;
+        std::fs::write(&sum_tmp, sha256_hex([data.as_slice()]))?;
         std::fs::rename(&sum_tmp, sum)
     })();
     if result.is_err() {

@@ -3,7 +3,6 @@
 use homie_plugin_api::PlanResponse;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -84,17 +83,14 @@ impl ResponseCache {
 
     /// The key of a request: hex SHA-256 of the URL, the ask index and the body.
     pub(crate) fn key(url: &str, reask: u32, body: &str) -> String {
-        let mut hasher = Sha256::new();
-        hasher.update(url.as_bytes());
-        hasher.update(b"\n");
-        hasher.update(reask.to_string().as_bytes());
-        hasher.update(b"\n");
-        hasher.update(body.as_bytes());
-        hasher
-            .finalize()
-            .iter()
-            .map(|byte| format!("{byte:02x}"))
-            .collect()
+        let reask = reask.to_string();
+        homie_plugin_api::digest::sha256_hex([
+            url.as_bytes(),
+            b"\n",
+            reask.as_bytes(),
+            b"\n",
+            body.as_bytes(),
+        ])
     }
 
     /// The file holding `key`'s answer.
