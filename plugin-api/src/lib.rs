@@ -19,12 +19,15 @@ pub mod error;
 pub mod ffi;
 pub mod kinematics;
 pub mod planner;
+pub mod protocol;
+pub mod remote;
 pub mod serve;
 pub mod skill;
+pub mod stream;
 pub mod text;
 
 pub use action::{Action, Subtask, SubtaskParseError};
-pub use error::PluginError;
+pub use error::{ErrorKind, PluginError};
 pub use kinematics::{ArmSpec, RobotSpec};
 pub use planner::{
     Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
@@ -40,7 +43,8 @@ pub use skill::{
 use serde::{Deserialize, Serialize};
 
 /// Version of this contract. A host accepts a plugin whose `major` equals its own and whose `minor`
-/// is not greater than its own.
+/// is not greater than its own (checked in one place for every transport:
+/// [`protocol::accept_api`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct ApiVersion {
     /// Incremented on every incompatible change.

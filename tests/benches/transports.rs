@@ -43,7 +43,7 @@ fn sample() -> (SkillRequest, SkillObservation) {
 }
 
 fn process(framing: Framing) -> ProcessSkill {
-    ProcessSkill::start(ProcessConfig {
+    ProcessSkill::load(&ProcessConfig {
         name: "process-pick".to_string(),
         command: env!("HOMIE_PROCESS_PICK").into(),
         args: Vec::new(),

@@ -23,7 +23,8 @@
 use super::spec::{Description, PluginSpec, Role};
 use crate::experiment::config::{PluginEntry, resolve_plugin};
 use crate::source::{Source, SourceError};
-use homie_plugin_api::{API_VERSION, Action, ApiVersion};
+use homie_plugin_api::protocol::accept_api;
+use homie_plugin_api::{Action, ApiVersion};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -72,11 +73,14 @@ pub fn load(path: &Path, name: Option<&str>) -> Result<PluginSpec, SourceError> 
             "must be MAJOR.MINOR, e.g. \"0.2\"",
         )
     })?;
-    if !API_VERSION.accepts(api_version) {
+    if let Err(mismatch) = accept_api(api_version) {
         return Err(source.error(
             &file.api_version,
             "api_version",
-            format!("API {api_version} is not accepted by this host, which speaks {API_VERSION}"),
+            format!(
+                "API {} is not accepted by this host, which speaks {}",
+                mismatch.found, mismatch.host
+            ),
         ));
     }
     if file.version.get_ref().trim().is_empty() {
@@ -206,6 +210,7 @@ fn names(actions: &[Action]) -> String {
 mod tests {
     use super::*;
     use crate::plugins::Transport;
+    use homie_plugin_api::API_VERSION;
 
     fn write(dir: &Path, text: &str) -> PathBuf {
         let path = dir.join("plugin.toml");

@@ -14,7 +14,7 @@ pub mod spec;
 
 pub use spec::{Description, Plugin, PluginSpec, Role, Transport};
 
-use homie_plugin_api::{API_VERSION, Action, ModelInfo, Planner, Skill, SkillInfo};
+use homie_plugin_api::{Action, ModelInfo, Planner, Skill, SkillInfo};
 use std::collections::BTreeMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
@@ -142,6 +142,8 @@ impl SkillSet {
 
     /// Builds a skill set from skills (of any origin) and `action → skill name` bindings. Every
     /// skill is offered to the planner; each bound action must be implemented by its skill.
+    /// (A plugin's API version is checked by its transport's handshake when it is loaded,
+    /// `homie_plugin_api::protocol::accept_api`; a built-in is built against this API.)
     pub fn new(
         skills: Vec<Box<dyn Skill>>,
         bindings: &BTreeMap<Action, String>,
@@ -149,13 +151,6 @@ impl SkillSet {
         let mut loaded: Vec<LoadedSkill> = Vec::new();
         for skill in skills {
             let info = guarded(|| skill.info()).map_err(PluginError::Skill)?;
-            if !API_VERSION.accepts(info.api_version) {
-                return Err(PluginError::ApiVersion {
-                    name: info.name,
-                    found: info.api_version.to_string(),
-                    expected: API_VERSION.to_string(),
-                });
-            }
             loaded.push(LoadedSkill { info, skill });
         }
         let mut bound = BTreeMap::new();

@@ -1,49 +1,27 @@
 //! The process transport: a plugin is a child process speaking the `homie-plugin` protocol
-//! (JSON requests and responses over stdin/stdout, `docs/plugins.md`).
+//! (JSON requests and responses over stdin/stdout, `docs/plugins.md`; the messages, framing and
+//! handshake are [`homie_plugin_api::protocol`]'s).
 //!
-//! Every call has a deadline. A crash, a hang past the deadline or an unreadable answer fails
-//! the call with its reason and kills the child; the next trial (planner) or attempt (skill)
-//! starts a fresh one. The child's stderr goes to the log.
+//! This module is only the channel: it starts the child, says hello and moves one request's
+//! bytes at a time. Every call has a deadline. A crash, a hang past the deadline or an
+//! unreadable answer fails the call with its reason and kills the child; the remote
+//! ([`homie_plugin_api::remote`]) starts a fresh one at the next call. The child's stderr goes
+//! to the log.
 
-use homie_plugin_api::{
-    API_VERSION, PlanRequest, PlanResponse, Planner, PlannerInfo, PluginError, Skill, SkillCommand,
-    SkillInfo, SkillObservation, SkillRequest, TrialStart,
+use homie_plugin_api::protocol::{
+    Hello, HelloParams, Method, PluginKind, Response, encode_request,
 };
-use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
-use std::io::{BufRead, BufReader, Read, Write};
+use homie_plugin_api::remote::{
+    Channel, ChannelError, ConnectError, Open, RemotePlanner, RemoteSkill,
+};
+use homie_plugin_api::stream::{FrameReader, StreamError};
+use std::io::{BufRead, BufReader, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
 use std::time::Duration;
 
-/// Name of the protocol.
-pub const PROTOCOL: &str = "homie-plugin";
-/// Version of the protocol this host speaks.
-pub const PROTOCOL_VERSION: &str = "0.1.0";
-/// Largest message accepted from a plugin, bytes.
-const MAX_MESSAGE: u64 = 64 << 20;
-
-/// How messages are delimited on the pipes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Framing {
-    /// One JSON document per line.
-    #[default]
-    Lines,
-    /// A 4-byte little-endian length, then that many bytes of JSON.
-    Length,
-}
-
-impl Framing {
-    fn as_str(self) -> &'static str {
-        match self {
-            Framing::Lines => "lines",
-            Framing::Length => "length",
-        }
-    }
-}
+pub use homie_plugin_api::protocol::Framing;
 
 /// How to start a process plugin.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,35 +42,7 @@ pub struct ProcessConfig {
     pub startup_timeout: Duration,
 }
 
-/// What a plugin says in its `hello`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Hello {
-    /// Protocol name; must be [`PROTOCOL`].
-    pub protocol: String,
-    /// Protocol version (semver).
-    pub version: String,
-    /// Optional features.
-    #[serde(default)]
-    pub features: Vec<String>,
-    /// `planner` or `skill`.
-    pub kind: String,
-    /// Its `PlannerInfo` or `SkillInfo`.
-    pub info: Value,
-}
-
-/// Whether two semver versions are compatible: same major; for 0.x, same minor.
-pub fn semver_compatible(host: &str, plugin: &str) -> bool {
-    let parse = |v: &str| -> Option<(u64, u64)> {
-        let mut parts = v.trim().split('.');
-        Some((parts.next()?.parse().ok()?, parts.next()?.parse().ok()?))
-    };
-    match (parse(host), parse(plugin)) {
-        (Some((0, a)), Some((0, b))) => a == b,
-        (Some((a, _)), Some((b, _))) => a == b,
-        _ => false,
-    }
-}
-
+/// A running child and the threads moving its bytes.
 struct Running {
     child: Child,
     /// Framed requests for the writer thread (writing never blocks the host, even when the
@@ -108,71 +58,9 @@ impl Drop for Running {
     }
 }
 
-/// A connection to a plugin process, restarted on demand.
-pub struct Connection {
-    config: ProcessConfig,
-    running: Option<Running>,
-    next_id: u64,
-}
-
-fn read_message(reader: &mut impl BufRead, framing: Framing) -> Result<Option<Vec<u8>>, String> {
-    match framing {
-        Framing::Lines => {
-            let mut line = Vec::new();
-            let read = reader
-                .take(MAX_MESSAGE)
-                .read_until(b'\n', &mut line)
-                .map_err(|e| format!("cannot read from the plugin: {e}"))?;
-            if read == 0 {
-                return Ok(None);
-            }
-            if line.last() != Some(&b'\n') && read as u64 >= MAX_MESSAGE {
-                return Err(format!("message longer than {MAX_MESSAGE} bytes"));
-            }
-            Ok(Some(line))
-        }
-        Framing::Length => {
-            let mut prefix = [0u8; 4];
-            match reader.read_exact(&mut prefix) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => return Ok(None),
-                Err(e) => return Err(format!("cannot read from the plugin: {e}")),
-            }
-            let length = u64::from(u32::from_le_bytes(prefix));
-            if length > MAX_MESSAGE {
-                return Err(format!("message of {length} bytes exceeds {MAX_MESSAGE}"));
-            }
-            let mut body = vec![0u8; length as usize];
-            reader
-                .read_exact(&mut body)
-                .map_err(|e| format!("truncated message: {e}"))?;
-            Ok(Some(body))
-        }
-    }
-}
-
-impl Connection {
-    /// A connection that starts its process on the first call.
-    pub fn new(config: ProcessConfig) -> Connection {
-        Connection {
-            config,
-            running: None,
-            next_id: 0,
-        }
-    }
-
-    /// The plugin's configuration.
-    pub fn config(&self) -> &ProcessConfig {
-        &self.config
-    }
-
-    /// Whether a child is running.
-    pub fn is_running(&self) -> bool {
-        self.running.is_some()
-    }
-
-    fn spawn(&self) -> Result<Running, String> {
-        let config = &self.config;
+impl Running {
+    /// Starts the child of `config` and its writer, reader and log threads.
+    fn spawn(config: &ProcessConfig) -> Result<Running, String> {
         let mut child = Command::new(&config.command)
             .args(&config.args)
             .current_dir(&config.directory)
@@ -199,25 +87,18 @@ impl Connection {
             }
         });
         let (sender, responses) = channel();
-        let framing = config.framing;
+        let mut reader = FrameReader::new(stdout, config.framing);
         std::thread::spawn(move || {
-            let mut reader = BufReader::new(stdout);
             loop {
-                match read_message(&mut reader, framing) {
-                    Ok(Some(message)) => {
-                        if sender.send(Ok(message)).is_err() {
-                            return;
-                        }
-                    }
-                    Ok(None) => {
-                        let _ =
-                            sender.send(Err("the plugin closed its output (exited)".to_string()));
-                        return;
-                    }
-                    Err(e) => {
-                        let _ = sender.send(Err(e));
-                        return;
-                    }
+                let message = match reader.read_frame() {
+                    Ok(Some(message)) => Ok(message),
+                    Ok(None) => Err("the plugin closed its output (exited)".to_string()),
+                    Err(StreamError::Io(e)) => Err(format!("cannot read from the plugin: {e}")),
+                    Err(StreamError::Frame(e)) => Err(e.to_string()),
+                };
+                let last = message.is_err();
+                if sender.send(message).is_err() || last {
+                    return;
                 }
             }
         });
@@ -237,63 +118,82 @@ impl Connection {
         })
     }
 
-    /// Kills the child (if any); the next call starts a fresh one.
+    /// How the child ended, when it has: ` (exit status: 3)`.
+    fn status(&mut self) -> String {
+        self.child
+            .try_wait()
+            .ok()
+            .flatten()
+            .map(|s| format!(" ({s})"))
+            .unwrap_or_default()
+    }
+}
+
+/// The channel to a plugin process: the child, restarted on demand.
+pub struct ProcessChannel {
+    config: ProcessConfig,
+    running: Option<Running>,
+    next_id: u64,
+    label: String,
+}
+
+impl std::fmt::Debug for ProcessChannel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ProcessChannel")
+            .field("config", &self.config)
+            .field("running", &self.running.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
+impl ProcessChannel {
+    /// A channel that starts its process when it is started.
+    pub fn new(config: ProcessConfig) -> ProcessChannel {
+        let label = format!("plugin `{}`", config.name);
+        ProcessChannel {
+            config,
+            running: None,
+            next_id: 0,
+            label,
+        }
+    }
+
+    /// The plugin's configuration.
+    pub fn config(&self) -> &ProcessConfig {
+        &self.config
+    }
+
+    /// Changes the deadline of each later call.
+    pub fn set_call_timeout(&mut self, timeout: Duration) {
+        self.config.call_timeout = timeout;
+    }
+
+    /// Whether a child is running.
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    /// Kills the child (if any).
     pub fn stop(&mut self) {
         self.running = None;
     }
 
-    /// Sends one request and waits for its response, starting the process when needed. Any
-    /// transport failure kills the child and is returned as the reason.
-    pub fn call(
-        &mut self,
-        method: &str,
-        params: Value,
-        timeout: Duration,
-    ) -> Result<Value, PluginError> {
-        if self.running.is_none() {
-            self.running = Some(self.spawn().map_err(PluginError::Internal)?);
-        }
-        self.next_id += 1;
-        let id = self.next_id;
-        let result = self.exchange(id, method, &params, timeout);
-        match result {
-            Ok(Ok(value)) => Ok(value),
-            Ok(Err(plugin_error)) => Err(PluginError::Internal(plugin_error)),
-            Err(transport) => {
-                let status = self
-                    .running
-                    .as_mut()
-                    .and_then(|r| r.child.try_wait().ok().flatten())
-                    .map(|s| format!(" ({s})"))
-                    .unwrap_or_default();
-                self.stop();
-                Err(PluginError::Internal(format!(
-                    "plugin `{}`: {method}: {transport}{status}",
-                    self.config.name
-                )))
-            }
-        }
-    }
-
-    /// The transport-level exchange; the inner result is the plugin's own answer or error.
+    /// Sends one request and waits for its response: the raw result or the plugin's error,
+    /// inside; a transport failure (the child is then killed) outside.
     fn exchange(
         &mut self,
-        id: u64,
-        method: &str,
-        params: &Value,
+        method: Method,
+        params: &[u8],
         timeout: Duration,
-    ) -> Result<Result<Value, String>, String> {
+    ) -> Result<Result<Vec<u8>, homie_plugin_api::PluginError>, String> {
         let running = self.running.as_mut().ok_or("not running")?;
-        let request = serde_json::to_vec(&json!({"id": id, "method": method, "params": params}))
-            .map_err(|e| format!("cannot encode the request: {e}"))?;
-        let framed = match self.config.framing {
-            Framing::Lines => [request.as_slice(), b"\n"].concat(),
-            Framing::Length => [
-                &(request.len() as u32).to_le_bytes()[..],
-                request.as_slice(),
-            ]
-            .concat(),
-        };
+        self.next_id += 1;
+        let id = self.next_id;
+        let framed = self
+            .config
+            .framing
+            .encode(&encode_request(id, method, params))
+            .map_err(|e| format!("cannot send the request: {e}"))?;
         running
             .requests
             .send(framed)
@@ -307,226 +207,85 @@ impl Connection {
                 return Err("the plugin's output closed".to_string());
             }
         };
-        let value: Value = serde_json::from_slice(&message).map_err(|e| {
-            let text = String::from_utf8_lossy(&message);
-            let shown: String = text.chars().take(120).collect();
-            format!("invalid answer ({e}): {shown:?}")
-        })?;
-        if value.get("id").and_then(Value::as_u64) != Some(id) {
-            return Err(format!(
-                "answer has id {:?}, expected {id}",
-                value.get("id")
-            ));
-        }
-        if let Some(error) = value.get("error") {
-            let text = error
-                .as_str()
-                .map_or_else(|| error.to_string(), str::to_string);
-            return Ok(Err(text));
-        }
-        value
-            .get("result")
-            .cloned()
-            .map(Ok)
-            .ok_or_else(|| "answer has neither result nor error".to_string())
-    }
-
-    /// Runs the `hello` handshake and checks protocol, version and kind.
-    pub fn handshake(&mut self, kind: &str) -> Result<Hello, PluginError> {
-        let params = json!({"protocol": PROTOCOL, "version": PROTOCOL_VERSION, "features": []});
-        let value = self.call("hello", params, self.config.startup_timeout)?;
-        let hello: Hello = decode(&self.config.name, "hello", value)?;
-        let problem = if hello.protocol != PROTOCOL {
-            Some(format!(
-                "speaks protocol `{}`, not `{PROTOCOL}`",
-                hello.protocol
-            ))
-        } else if !semver_compatible(PROTOCOL_VERSION, &hello.version) {
-            Some(format!(
-                "speaks {PROTOCOL} {}, incompatible with {PROTOCOL_VERSION}",
-                hello.version
-            ))
-        } else if hello.kind != kind {
-            Some(format!("is a {}, expected a {kind}", hello.kind))
-        } else {
-            None
-        };
-        match problem {
-            Some(problem) => {
-                self.stop();
-                Err(PluginError::InvalidRequest(format!(
-                    "plugin `{}` {problem}",
-                    self.config.name
-                )))
-            }
-            None => Ok(hello),
+        let response = Response::parse(&message)?;
+        response.expect_id(id)?;
+        match response.outcome {
+            Ok(result) => serde_json::to_vec(&result)
+                .map(Ok)
+                .map_err(|e| format!("cannot read the result: {e}")),
+            Err(error) => Ok(Err(error)),
         }
     }
-}
 
-impl Connection {
-    /// Runs the handshake whatever the plugin's kind and stops the process: which kind
-    /// (`planner` or `skill`) the plugin says it is.
-    pub fn handshake_any(&mut self) -> Result<String, PluginError> {
-        let params = json!({"protocol": PROTOCOL, "version": PROTOCOL_VERSION, "features": []});
-        let value = self.call("hello", params, self.config.startup_timeout)?;
-        let hello: Hello = decode(&self.config.name, "hello", value)?;
+    /// The transport failure of `method` as a fault: the child is killed.
+    fn fault(&mut self, method: Method, reason: &str) -> String {
+        let status = self
+            .running
+            .as_mut()
+            .map(Running::status)
+            .unwrap_or_default();
         self.stop();
-        Ok(hello.kind)
+        format!("{}: {method}: {reason}{status}", self.label)
     }
 }
 
-fn decode<T: DeserializeOwned>(plugin: &str, method: &str, value: Value) -> Result<T, PluginError> {
-    serde_json::from_value(value).map_err(|e| {
-        PluginError::Internal(format!(
-            "plugin `{plugin}`: {method}: malformed result: {e}"
-        ))
-    })
-}
-
-fn encode<T: Serialize>(value: &T) -> Result<Value, PluginError> {
-    serde_json::to_value(value).map_err(|e| PluginError::Internal(format!("cannot encode: {e}")))
-}
-
-fn check_api(name: &str, version: homie_plugin_api::ApiVersion) -> Result<(), PluginError> {
-    if API_VERSION.accepts(version) {
-        Ok(())
-    } else {
-        Err(PluginError::InvalidRequest(format!(
-            "plugin `{name}` speaks API {version}, this host speaks {API_VERSION}"
-        )))
-    }
-}
-
-/// A planner in a child process.
-pub struct ProcessPlanner {
-    connection: Connection,
-    info: PlannerInfo,
-}
-
-impl ProcessPlanner {
-    /// Starts the process and runs the handshake.
-    pub fn start(config: ProcessConfig) -> Result<ProcessPlanner, PluginError> {
-        let mut connection = Connection::new(config);
-        let hello = connection.handshake("planner")?;
-        let info: PlannerInfo = decode(&connection.config.name, "hello", hello.info)?;
-        check_api(&connection.config.name, info.api_version)?;
-        Ok(ProcessPlanner { connection, info })
-    }
-
-    fn ensure_running(&mut self) -> Result<(), PluginError> {
-        if !self.connection.is_running() {
-            self.connection.handshake("planner")?;
-        }
-        Ok(())
-    }
-}
-
-impl Planner for ProcessPlanner {
-    fn info(&self) -> PlannerInfo {
-        self.info.clone()
-    }
-
-    fn begin_trial(&mut self, start: &TrialStart) -> Result<(), PluginError> {
-        self.ensure_running()?;
-        let timeout = self.connection.config.call_timeout;
-        self.connection
-            .call("begin_trial", encode(start)?, timeout)
-            .map(|_| ())
-    }
-
-    fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError> {
-        let timeout = self.connection.config.call_timeout;
-        let value = self.connection.call("plan", encode(request)?, timeout)?;
-        decode(&self.connection.config.name, "plan", value)
-    }
-}
-
-/// A skill in a child process.
-pub struct ProcessSkill {
-    connection: Connection,
-    info: SkillInfo,
-}
-
-impl ProcessSkill {
-    /// Starts the process and runs the handshake.
-    pub fn start(config: ProcessConfig) -> Result<ProcessSkill, PluginError> {
-        let mut connection = Connection::new(config);
-        let hello = connection.handshake("skill")?;
-        let info: SkillInfo = decode(&connection.config.name, "hello", hello.info)?;
-        check_api(&connection.config.name, info.api_version)?;
-        Ok(ProcessSkill { connection, info })
-    }
-}
-
-impl Skill for ProcessSkill {
-    fn info(&self) -> SkillInfo {
-        self.info.clone()
-    }
-
-    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
-        if !self.connection.is_running() {
-            self.connection.handshake("skill")?;
-        }
-        let timeout = self.connection.config.call_timeout;
-        self.connection
-            .call("begin", encode(request)?, timeout)
-            .map(|_| ())
-    }
-
-    fn step(&mut self, observation: &SkillObservation) -> Result<SkillCommand, PluginError> {
-        let timeout = self.connection.config.call_timeout;
-        let value = self
-            .connection
-            .call("step", encode(observation)?, timeout)?;
-        decode(&self.connection.config.name, "step", value)
-    }
-
-    fn end(&mut self) {
-        if self.connection.is_running() {
-            let timeout = self.connection.config.call_timeout;
-            if let Err(error) = self.connection.call("end", Value::Null, timeout) {
-                tracing::warn!("{error}");
+impl Channel for ProcessChannel {
+    fn start(&mut self) -> Result<Hello, String> {
+        self.stop();
+        self.running = Some(Running::spawn(&self.config)?);
+        let params = serde_json::to_vec(&HelloParams::host())
+            .map_err(|e| format!("cannot encode hello: {e}"))?;
+        let answer = match self.exchange(Method::Info, &params, self.config.startup_timeout) {
+            Ok(answer) => answer,
+            Err(reason) => {
+                let status = self
+                    .running
+                    .as_mut()
+                    .map(Running::status)
+                    .unwrap_or_default();
+                self.stop();
+                return Err(format!("{method}: {reason}{status}", method = Method::Info));
             }
+        };
+        let result = answer.map_err(|error| format!("hello: {error}"))?;
+        serde_json::from_slice(&result).map_err(|e| format!("hello: malformed result: {e}"))
+    }
+
+    fn call(&mut self, method: Method, request: &[u8]) -> Result<Vec<u8>, ChannelError> {
+        match self.exchange(method, request, self.config.call_timeout) {
+            Ok(Ok(result)) => Ok(result),
+            Ok(Err(error)) => Err(ChannelError::Plugin(error)),
+            Err(reason) => Err(ChannelError::Fault(self.fault(method, &reason))),
+        }
+    }
+
+    fn label(&self) -> &str {
+        &self.label
+    }
+
+    fn report(&self, message: &str) {
+        tracing::warn!(plugin = %self.config.name, "{message}");
+    }
+}
+
+impl Open for ProcessChannel {
+    type Config = ProcessConfig;
+    type Error = crate::plugins::PluginError;
+
+    fn open(config: &ProcessConfig, _kind: PluginKind) -> Result<ProcessChannel, Self::Error> {
+        Ok(ProcessChannel::new(config.clone()))
+    }
+
+    fn refused(config: &ProcessConfig, error: ConnectError) -> Self::Error {
+        crate::plugins::PluginError::Load {
+            name: config.name.clone(),
+            message: error.to_string(),
         }
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// A planner in a child process (`ProcessPlanner::load(&config)`).
+pub type ProcessPlanner = RemotePlanner<ProcessChannel>;
 
-    #[test]
-    fn semver_compatibility() {
-        assert!(semver_compatible("0.1.0", "0.1.7"));
-        assert!(!semver_compatible("0.1.0", "0.2.0"));
-        assert!(semver_compatible("1.2.0", "1.0.3"));
-        assert!(!semver_compatible("1.2.0", "2.0.0"));
-        assert!(!semver_compatible("0.1.0", "banana"));
-    }
-
-    #[test]
-    fn both_framings_read_messages() {
-        let mut lines = BufReader::new(&b"{\"a\":1}\n{\"b\":2}\n"[..]);
-        assert_eq!(
-            read_message(&mut lines, Framing::Lines),
-            Ok(Some(b"{\"a\":1}\n".to_vec()))
-        );
-        assert_eq!(
-            read_message(&mut lines, Framing::Lines),
-            Ok(Some(b"{\"b\":2}\n".to_vec()))
-        );
-        assert_eq!(read_message(&mut lines, Framing::Lines), Ok(None));
-        let mut framed = Vec::new();
-        framed.extend_from_slice(&7u32.to_le_bytes());
-        framed.extend_from_slice(b"{\"a\":1}");
-        let mut reader = BufReader::new(&framed[..]);
-        assert_eq!(
-            read_message(&mut reader, Framing::Length),
-            Ok(Some(b"{\"a\":1}".to_vec()))
-        );
-        assert_eq!(read_message(&mut reader, Framing::Length), Ok(None));
-        let mut short = BufReader::new(&[9u8, 0, 0, 0, b'{'][..]);
-        assert!(read_message(&mut short, Framing::Length).is_err());
-    }
-}
+/// A skill in a child process (`ProcessSkill::load(&config)`).
+pub type ProcessSkill = RemoteSkill<ProcessChannel>;

@@ -4,9 +4,11 @@
 //! the same way.
 
 use super::manifest::Manifest;
-use super::native::{NativeConfig, NativeKind, NativeLibrary, NativePlanner, NativeSkill};
-use super::process::{Connection, Framing, ProcessConfig, ProcessPlanner, ProcessSkill};
+use super::native::{NativeChannel, NativeConfig, NativeLibrary};
+use super::process::{Framing, ProcessChannel, ProcessConfig};
 use super::{PluginError, file_sha256};
+use homie_plugin_api::protocol::PluginKind;
+use homie_plugin_api::remote::{Channel, Open, Remote};
 use homie_plugin_api::{Action, ApiVersion, Planner, Skill};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -37,6 +39,24 @@ impl Role {
         match self {
             Role::Planner => Duration::from_secs(30),
             Role::Skill => Duration::from_secs(2),
+        }
+    }
+}
+
+impl From<Role> for PluginKind {
+    fn from(role: Role) -> PluginKind {
+        match role {
+            Role::Planner => PluginKind::Planner,
+            Role::Skill => PluginKind::Skill,
+        }
+    }
+}
+
+impl From<PluginKind> for Role {
+    fn from(kind: PluginKind) -> Role {
+        match kind {
+            PluginKind::Planner => Role::Planner,
+            PluginKind::Skill => Role::Skill,
         }
     }
 }
@@ -195,47 +215,25 @@ impl PluginSpec {
         }
     }
 
-    /// Loads the plugin, whichever role it has. `role` (when known) picks the default
-    /// deadline of a process plugin; a process is asked its role in a first handshake.
+    /// Loads the plugin, whichever role it has; with `role`, refuses the other one. Every
+    /// transport ends in the same handshake ([`Remote`]): it checks the kind and the plugin API
+    /// version. A process plugin's default deadline follows the role it says it has.
     pub fn open(&self, role: Option<Role>) -> Result<Plugin, PluginError> {
+        let expected = role.map(PluginKind::from);
         let plugin = match &self.transport {
-            Transport::Process { .. } => {
-                let role = match role {
-                    Some(role) => role,
-                    None => self.process_role()?,
-                };
-                let config = self
-                    .process_config(role)
-                    .ok_or_else(|| self.unreachable())?;
-                let error = |e: homie_plugin_api::PluginError| PluginError::Load {
-                    name: self.name.clone(),
-                    message: e.to_string(),
-                };
-                match role {
-                    Role::Planner => {
-                        Plugin::Planner(Box::new(ProcessPlanner::start(config).map_err(error)?))
-                    }
-                    Role::Skill => {
-                        Plugin::Skill(Box::new(ProcessSkill::start(config).map_err(error)?))
-                    }
-                }
-            }
+            Transport::Process { .. } => self.open_process(role)?,
             Transport::Native { path, sha256 } => {
-                let library = NativeLibrary::open(&NativeConfig {
+                let config = NativeConfig {
                     name: self.name.clone(),
                     path: path.clone(),
                     sha256: sha256.clone(),
-                })?;
-                match library.kind() {
-                    NativeKind::Planner => {
-                        Plugin::Planner(Box::new(NativePlanner::from_library(library)?))
-                    }
-                    NativeKind::Skill => {
-                        Plugin::Skill(Box::new(NativeSkill::from_library(library)?))
-                    }
-                }
+                };
+                let channel = NativeChannel::new(NativeLibrary::open(&config)?);
+                let remote = Remote::connect(channel, expected)
+                    .map_err(|e| NativeChannel::refused(&config, e))?;
+                plugin_of(remote)
             }
-            Transport::Wasm { .. } => self.open_wasm()?,
+            Transport::Wasm { .. } => self.open_wasm(expected)?,
         };
         if let Some(manifest) = &self.manifest {
             let description = plugin.describe().map_err(|message| PluginError::Load {
@@ -250,19 +248,26 @@ impl PluginSpec {
                     message,
                 })?;
         }
-        if let Some(wanted) = role {
-            let found = match &plugin {
-                Plugin::Planner(_) => Role::Planner,
-                Plugin::Skill(_) => Role::Skill,
-            };
-            if found != wanted {
-                return Err(PluginError::Load {
-                    name: self.name.clone(),
-                    message: format!("is a {}, expected a {}", found.as_str(), wanted.as_str()),
-                });
-            }
-        }
         Ok(plugin)
+    }
+
+    /// Starts a process plugin, runs the handshake and connects it.
+    fn open_process(&self, role: Option<Role>) -> Result<Plugin, PluginError> {
+        let load = |message: String| PluginError::Load {
+            name: self.name.clone(),
+            message,
+        };
+        let config = self
+            .process_config(role.unwrap_or(Role::Planner))
+            .ok_or_else(|| self.unreachable())?;
+        let mut channel = ProcessChannel::new(config);
+        let hello = channel.start().map_err(load)?;
+        if self.timeout.is_none() {
+            channel.set_call_timeout(Role::from(hello.kind).default_timeout());
+        }
+        Remote::accept(channel, hello, role.map(PluginKind::from))
+            .map(plugin_of)
+            .map_err(|e| load(e.to_string()))
     }
 
     /// Loads the plugin as a planner.
@@ -281,26 +286,6 @@ impl PluginSpec {
         }
     }
 
-    fn process_role(&self) -> Result<Role, PluginError> {
-        let config = self
-            .process_config(Role::Planner)
-            .ok_or_else(|| self.unreachable())?;
-        let kind = Connection::new(config)
-            .handshake_any()
-            .map_err(|e| PluginError::Load {
-                name: self.name.clone(),
-                message: e.to_string(),
-            })?;
-        match kind.as_str() {
-            "planner" => Ok(Role::Planner),
-            "skill" => Ok(Role::Skill),
-            other => Err(PluginError::Load {
-                name: self.name.clone(),
-                message: format!("says it is a `{other}`, neither a planner nor a skill"),
-            }),
-        }
-    }
-
     fn unreachable(&self) -> PluginError {
         PluginError::Load {
             name: self.name.clone(),
@@ -309,7 +294,7 @@ impl PluginSpec {
     }
 
     #[cfg(feature = "wasm")]
-    fn open_wasm(&self) -> Result<Plugin, PluginError> {
+    fn open_wasm(&self, expected: Option<PluginKind>) -> Result<Plugin, PluginError> {
         let Transport::Wasm {
             path,
             sha256,
@@ -343,14 +328,13 @@ impl PluginSpec {
         if let Some(bytes) = memory_bytes {
             config.limits.memory_bytes = *bytes;
         }
-        match homie_wasm::load_any(&config).map_err(|e| error(e.to_string()))? {
-            homie_wasm::WasmPlugin::Skill(skill) => Ok(Plugin::Skill(Box::new(skill))),
-            homie_wasm::WasmPlugin::Planner(planner) => Ok(Plugin::Planner(Box::new(planner))),
-        }
+        homie_wasm::connect(&config, expected)
+            .map(plugin_of)
+            .map_err(|e| error(e.to_string()))
     }
 
     #[cfg(not(feature = "wasm"))]
-    fn open_wasm(&self) -> Result<Plugin, PluginError> {
+    fn open_wasm(&self, _expected: Option<PluginKind>) -> Result<Plugin, PluginError> {
         Err(PluginError::Load {
             name: self.name.clone(),
             message: "this homie was built without WebAssembly support (cargo feature `wasm`)"
@@ -393,6 +377,14 @@ impl PluginSpec {
                 })
                 .collect(),
         }
+    }
+}
+
+/// A connected plugin as the host holds it.
+fn plugin_of<C: Channel + 'static>(remote: Remote<C>) -> Plugin {
+    match remote {
+        Remote::Planner(planner) => Plugin::Planner(Box::new(planner)),
+        Remote::Skill(skill) => Plugin::Skill(Box::new(skill)),
     }
 }
 

@@ -13,19 +13,26 @@
 //! - compiled components are cached on disk ([`WasmConfig::cache_dir`]).
 //!
 //! Messages cross the boundary as JSON strings of the `homie-plugin-api` serde types, the same
-//! encoding as the process protocol. Load a skill with [`WasmSkill::load`], a planner with
-//! [`WasmPlanner::load`], or a component of either kind with [`load_any`].
+//! encoding as the process protocol, and a guest's error is the JSON form of its `PluginError`
+//! (`homie_plugin_api::protocol::error`). This crate supplies only the channel ([`WasmChannel`]);
+//! the handshake checks, the encoding and the restart policy (a trapped instance is re-created,
+//! and given the current attempt's `begin` or trial's `begin-trial` again) are the generic
+//! remote's ([`homie_plugin_api::remote`]), as for every transport. Load a skill with
+//! [`WasmSkill::load`], a planner with [`WasmPlanner::load`], or a component of either kind with
+//! [`load_any`].
 
 mod cache;
+mod channel;
 mod engine;
 pub mod guest;
 mod planner;
 mod skill;
 
-pub use planner::WasmPlanner;
-pub use skill::WasmSkill;
+pub use channel::WasmChannel;
 
-use homie_plugin_api::{API_VERSION, ApiVersion, PlannerInfo, PluginError, SkillInfo};
+use homie_plugin_api::ApiVersion;
+use homie_plugin_api::protocol::PluginKind;
+use homie_plugin_api::remote::{Open, Remote, RemotePlanner, RemoteSkill};
 use std::path::PathBuf;
 use wasmtime::component::{Component, Linker};
 use wasmtime::{Store, Trap};
@@ -155,39 +162,29 @@ pub enum WasmError {
     },
 }
 
+/// A skill in a WebAssembly component (the `skill-plugin` world), sandboxed and limited:
+/// `WasmSkill::load(&config)`. A trap fails only the call it happened in; the next call runs on
+/// a fresh instance (given the current attempt's request again).
+pub type WasmSkill = RemoteSkill<WasmChannel>;
+
+/// A planner in a WebAssembly component (the `planner-plugin` world), sandboxed and limited:
+/// `WasmPlanner::load(&config)`. A trap fails only the call it happened in; the next call runs
+/// on a fresh instance (given the current trial's start again).
+pub type WasmPlanner = RemotePlanner<WasmChannel>;
+
 /// A component of either kind, as [`load_any`] found it.
-#[derive(Debug)]
-pub enum WasmPlugin {
-    /// A `skill-plugin` component.
-    Skill(WasmSkill),
-    /// A `planner-plugin` component.
-    Planner(WasmPlanner),
-}
+pub type WasmPlugin = Remote<WasmChannel>;
 
 /// Loads the component of `config` as whichever kind it is: a skill or a planner. Fails on a
 /// component that is neither, or whose API version this host does not accept.
 pub fn load_any(config: &WasmConfig) -> Result<WasmPlugin, WasmError> {
-    let loaded = load_component(config)?;
-    match skill::SkillRuntime::new(config, &loaded) {
-        Ok(runtime) => Ok(WasmPlugin::Skill(WasmSkill::from_runtime(runtime))),
-        Err(WasmError::NotAPlugin {
-            reason: skill_reason,
-            ..
-        }) => match planner::PlannerRuntime::new(config, &loaded) {
-            Ok(runtime) => Ok(WasmPlugin::Planner(WasmPlanner::from_runtime(runtime))),
-            Err(WasmError::NotAPlugin {
-                reason: planner_reason,
-                ..
-            }) => Err(WasmError::NotAPlugin {
-                name: config.name.clone(),
-                path: config.path.clone(),
-                expected: "skill or planner",
-                reason: format!("as a skill: {skill_reason}; as a planner: {planner_reason}"),
-            }),
-            Err(e) => Err(e),
-        },
-        Err(e) => Err(e),
-    }
+    connect(config, None)
+}
+
+/// Loads the component of `config` and connects it: as a `kind`, or as whichever kind it is.
+pub fn connect(config: &WasmConfig, kind: Option<PluginKind>) -> Result<WasmPlugin, WasmError> {
+    let channel = WasmChannel::load(config, kind)?;
+    Remote::connect(channel, kind).map_err(|error| WasmChannel::refused(config, error))
 }
 
 /// A compiled component and whether it came from the on-disk cache.
@@ -323,7 +320,6 @@ pub(crate) fn arm(store: &mut Store<StoreState>, limits: &WasmLimits) -> wasmtim
     Ok(())
 }
 
-/// A readable reason for a failed call: the trap, with the limit that caused it.
 /// A live guest instance: its store and whatever the call needs besides.
 pub(crate) trait Instance {
     /// The instance's store.
@@ -353,6 +349,7 @@ pub(crate) fn run_guarded<L: Instance, R>(
     }
 }
 
+/// A readable reason for a failed call: the trap, with the limit that caused it.
 pub(crate) fn trap_reason(
     error: &wasmtime::Error,
     store: &Store<StoreState>,
@@ -385,43 +382,6 @@ pub(crate) fn trap_reason(
     }
 }
 
-/// Decodes an error string returned by a guest: a JSON [`PluginError`] or plain text.
-pub(crate) fn guest_error(name: &str, method: &str, message: &str) -> PluginError {
-    match serde_json::from_str::<PluginError>(message) {
-        Ok(error) => error,
-        Err(_) => PluginError::Internal(format!("wasm plugin `{name}`: {method}: {message}")),
-    }
-}
-
-/// Checks a guest's API version against the host's.
-pub(crate) fn check_api(name: &str, plugin: ApiVersion) -> Result<(), WasmError> {
-    if API_VERSION.accepts(plugin) {
-        Ok(())
-    } else {
-        Err(WasmError::ApiMismatch {
-            name: name.to_string(),
-            plugin,
-            host: API_VERSION,
-        })
-    }
-}
-
-/// Parses the guest's `SkillInfo` answer.
-pub(crate) fn parse_skill_info(name: &str, json: &str) -> Result<SkillInfo, WasmError> {
-    serde_json::from_str(json).map_err(|e| WasmError::Instantiate {
-        name: name.to_string(),
-        reason: format!("info: malformed SkillInfo JSON: {e}"),
-    })
-}
-
-/// Parses the guest's `PlannerInfo` answer.
-pub(crate) fn parse_planner_info(name: &str, json: &str) -> Result<PlannerInfo, WasmError> {
-    serde_json::from_str(json).map_err(|e| WasmError::Instantiate {
-        name: name.to_string(),
-        reason: format!("info: malformed PlannerInfo JSON: {e}"),
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -440,31 +400,5 @@ mod tests {
             ..WasmLimits::default()
         };
         assert!(check_limits(&config).is_err());
-    }
-
-    #[test]
-    fn guest_errors_keep_their_kind() {
-        let json = serde_json::to_string(&PluginError::InvalidRequest("no".into())).expect("json");
-        assert_eq!(
-            guest_error("p", "step", &json),
-            PluginError::InvalidRequest("no".into())
-        );
-        assert!(matches!(
-            guest_error("p", "step", "plain text"),
-            PluginError::Internal(m) if m.contains("plain text") && m.contains("`p`")
-        ));
-    }
-
-    #[test]
-    fn api_versions_are_checked() {
-        assert!(check_api("p", API_VERSION).is_ok());
-        let newer = ApiVersion {
-            major: API_VERSION.major,
-            minor: API_VERSION.minor + 1,
-        };
-        assert!(matches!(
-            check_api("p", newer),
-            Err(WasmError::ApiMismatch { .. })
-        ));
     }
 }

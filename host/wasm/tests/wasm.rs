@@ -302,7 +302,7 @@ fn fails_only_that_call(skill: &mut WasmSkill, bad_tick: u32, words: &str) -> Du
     assert!(text.contains(words), "tick {bad_tick}: {text}");
     assert!(text.contains("step"), "{text}");
     assert!(
-        !skill.is_instantiated(),
+        !skill.channel().is_instantiated(),
         "the trapped instance is discarded"
     );
     assert_eq!(
@@ -375,7 +375,7 @@ fn a_guest_error_keeps_the_instance() {
     assert_eq!(steps(&mut skill), "steps=1");
     let err = skill.step(&tick(6)).expect_err("refused");
     assert!(err.to_string().contains("refused"), "{err}");
-    assert!(skill.is_instantiated());
+    assert!(skill.channel().is_instantiated());
     assert_eq!(steps(&mut skill), "steps=3", "same instance");
 }
 
@@ -397,11 +397,11 @@ fn the_second_load_hits_the_cache_and_corruption_falls_back_to_compiling() {
     let cache = tempdir();
     let cfg = config("wasm-keypath", &guests().keypath, cache.path());
     let first = WasmPlanner::load(&cfg).expect("first load");
-    assert!(!first.loaded_from_cache());
+    assert!(!first.channel().loaded_from_cache());
     let files = cached_files(cache.path());
     assert_eq!(files.len(), 1, "{files:?}");
     let second = WasmPlanner::load(&cfg).expect("second load");
-    assert!(second.loaded_from_cache());
+    assert!(second.channel().loaded_from_cache());
     assert_eq!(cached_files(cache.path()), files);
 
     // Corrupt the compiled code: the load compiles again (and rewrites the cache).
@@ -412,15 +412,21 @@ fn the_second_load_hits_the_cache_and_corruption_falls_back_to_compiling() {
     }
     std::fs::write(&files[0], &data).expect("corrupt");
     let mut third = WasmPlanner::load(&cfg).expect("load after corruption");
-    assert!(!third.loaded_from_cache());
+    assert!(!third.channel().loaded_from_cache());
     assert!(third.plan(&plan_request(&[])).is_ok());
-    assert!(WasmPlanner::load(&cfg).expect("fourth").loaded_from_cache());
+    assert!(
+        WasmPlanner::load(&cfg)
+            .expect("fourth")
+            .channel()
+            .loaded_from_cache()
+    );
 
     // Truncated to nothing: the same.
     std::fs::write(&files[0], b"").expect("truncate");
     assert!(
         !WasmPlanner::load(&cfg)
             .expect("after truncation")
+            .channel()
             .loaded_from_cache()
     );
 
@@ -431,6 +437,7 @@ fn the_second_load_hits_the_cache_and_corruption_falls_back_to_compiling() {
     assert!(
         !WasmPlanner::load(&cfg)
             .expect("uncacheable")
+            .channel()
             .loaded_from_cache()
     );
 }

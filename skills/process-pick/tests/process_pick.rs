@@ -23,7 +23,7 @@ fn passes_conformance() {
         call_timeout: Duration::from_secs(5),
         startup_timeout: Duration::from_secs(5),
     };
-    let mut skill = ProcessSkill::start(config).expect("handshake");
+    let mut skill = ProcessSkill::load(&config).expect("handshake");
     // Tests share the process and the cores: latency and memory budgets are not meaningful here.
     let budgets = Budgets {
         episodes: 10,
