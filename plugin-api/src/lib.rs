@@ -25,6 +25,8 @@ pub mod serve;
 pub mod skill;
 pub mod stream;
 pub mod text;
+#[cfg(feature = "wasm-guest")]
+pub mod wasm_guest;
 
 pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::{ErrorKind, PluginError};
