@@ -1,4 +1,5 @@
-"""The plugin side of the homie process protocol (``homie-plugin`` 0.1), standard library only.
+"""The plugin side of the homie process protocol (``homie-plugin`` 0.2, and 0.1 for older hosts),
+standard library only.
 
 A homie process plugin is a program that reads JSON requests on stdin and writes one JSON
 response per request on stdout (see ``docs/plugins.md``). This module does the protocol work so
@@ -18,9 +19,15 @@ that a plugin is a few lines::
 Requests and results are the JSON (serde) forms of the Rust types in ``homie-plugin-api``: plain
 dicts, lists, strings and numbers. While a plugin runs, ``sys.stdout`` is redirected to stderr, so
 ``print`` is a safe way to log (the host puts the plugin's stderr in its log); the protocol owns
-the real stdout. An exception raised by plugin code becomes an error response
-(``"<ExceptionType>: <message>"``, traceback on stderr) and the plugin keeps serving. The plugin
-returns when the host closes stdin.
+the real stdout. An exception raised by plugin code becomes an error response and the plugin keeps
+serving: raise :class:`InvalidRequest`, :class:`Internal` or :class:`Exhausted` (the Rust
+``PluginError`` kinds) with a message, and the host gets that kind and message; any other
+exception is an ``Internal`` error ``"<ExceptionType>: <message>"`` (traceback on stderr). The
+plugin returns when the host closes stdin.
+
+Versions: a host that says ``0.2`` (or later) in its ``hello`` gets ``0.2`` back and errors with
+their kind (``{"Exhausted": "no more"}``); an older host gets ``0.1`` and errors as plain strings,
+as that version had them.
 
 Framing: ``lines`` (one JSON document per line, the default) or ``length`` (a 4-byte
 little-endian length, then the JSON bytes), chosen by ``--framing lines|length`` on the command
@@ -34,7 +41,8 @@ import sys
 import traceback
 
 __all__ = [
-    "API_VERSION", "PROTOCOL", "PROTOCOL_VERSION", "ACTIONS", "ARITY", "run_planner", "run_skill",
+    "API_VERSION", "PROTOCOL", "PROTOCOL_VERSION", "OLDEST_PROTOCOL_VERSION", "ACTIONS", "ARITY",
+    "PluginError", "InvalidRequest", "Internal", "Exhausted", "run_planner", "run_skill",
     "command", "answer", "subtask_text", "parse_action", "log", "framing_from_args",
     "read_message", "write_message",
 ]
@@ -43,14 +51,57 @@ __all__ = [
 API_VERSION = {"major": 0, "minor": 3}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
-#: Protocol version sent in ``hello``.
-PROTOCOL_VERSION = "0.1.0"
+#: The newest protocol version spoken here, sent in ``hello`` to a host that speaks it.
+PROTOCOL_VERSION = "0.2.0"
+#: The version sent to a host older than :data:`PROTOCOL_VERSION` (errors as plain strings).
+OLDEST_PROTOCOL_VERSION = "0.1.0"
 #: The six actions, spelled as their JSON form.
 ACTIONS = ("Go to", "Pick", "Put", "Open", "Close", "End")
 #: Number of arguments of each action (``Put`` takes an object and a place).
 ARITY = {"Go to": 1, "Pick": 1, "Put": 2, "Open": 1, "Close": 1, "End": 0}
 
 _FRAMINGS = ("lines", "length")
+
+
+class PluginError(Exception):
+    """A plugin's own error, sent to the host with its kind (protocol 0.2): raise one of the
+    subclasses :class:`InvalidRequest`, :class:`Internal` or :class:`Exhausted`."""
+
+    #: The Rust ``PluginError`` variant this is.
+    kind = "Internal"
+
+
+class InvalidRequest(PluginError):
+    """The request was not usable by this plugin (e.g. an action it does not implement)."""
+
+    kind = "InvalidRequest"
+
+
+class Internal(PluginError):
+    """The plugin failed internally."""
+
+    kind = "Internal"
+
+
+class Exhausted(PluginError):
+    """The plugin has nothing more to say (e.g. a scripted planner ran out of answers)."""
+
+    kind = "Exhausted"
+
+
+def _speaks_typed_errors(version):
+    """Whether a peer of protocol ``version`` (``"0.2.0"``) reads errors with their kind."""
+    try:
+        major, minor = (int(part) for part in str(version).split(".")[:2])
+    except ValueError:
+        return False
+    return (major, minor) >= (0, 2)
+
+
+def _error(kind, message, typed):
+    """An error response's ``"error"``: ``{kind: message}`` for a host of protocol 0.2 or later,
+    the message alone for an older one."""
+    return {kind: message} if typed else message
 
 
 def log(*args):
@@ -197,7 +248,7 @@ def _serve(kind, info, handlers):
         sys.exit(2)
     stdin, stdout, saved = sys.stdin.buffer, sys.stdout.buffer, sys.stdout
     sys.stdout = sys.stderr  # print() in plugin code must not corrupt the protocol
-    hello = {"protocol": PROTOCOL, "version": PROTOCOL_VERSION, "features": [],
+    hello = {"protocol": PROTOCOL, "version": OLDEST_PROTOCOL_VERSION, "features": [],
              "kind": kind, "info": info}
     try:
         while True:
@@ -208,7 +259,9 @@ def _serve(kind, info, handlers):
             try:
                 write_message(stdout, response, framing)
             except (TypeError, ValueError) as error:  # result not JSON-serialisable (or NaN)
-                response = {"id": response.get("id"), "error": _describe(error)}
+                typed = _speaks_typed_errors(hello["version"])
+                response = {"id": response.get("id"),
+                            "error": _error("Internal", _describe(error), typed)}
                 write_message(stdout, response, framing)
     except (BrokenPipeError, KeyboardInterrupt):
         return 0
@@ -222,29 +275,39 @@ def _describe(error):
 
 
 def _respond(raw, kind, hello, handlers):
-    """The response to one raw request."""
+    """The response to one raw request. ``hello["version"]`` is the version agreed with the host
+    (set when it says hello)."""
+    typed = _speaks_typed_errors(hello["version"])
     try:
         request = json.loads(raw.decode("utf-8"))
         if not isinstance(request, dict) or "method" not in request:
             raise ValueError("a request must be an object with `id` and `method`")
     except ValueError as error:
         log("homie_plugin: unreadable request:", error)
-        return {"id": None, "error": "invalid request: " + _describe(error)}
+        message = "invalid request: " + _describe(error)
+        return {"id": None, "error": _error("InvalidRequest", message, typed)}
     rid, method = request.get("id"), request.get("method")
     if method == "hello":
         params = request.get("params")
+        host = params.get("version") if isinstance(params, dict) else None
         if isinstance(params, dict) and params.get("protocol", PROTOCOL) != PROTOCOL:
             log("homie_plugin: host speaks protocol", params["protocol"])
-        return {"id": rid, "result": hello}
+        hello["version"] = (PROTOCOL_VERSION if _speaks_typed_errors(host)
+                            else OLDEST_PROTOCOL_VERSION)
+        return {"id": rid, "result": dict(hello)}
     handler = handlers.get(method)
     if handler is None:
-        return {"id": rid, "error": "unknown method `{}` for a {} plugin".format(method, kind)}
+        message = "unknown method `{}` for a {} plugin".format(method, kind)
+        return {"id": rid, "error": _error("InvalidRequest", message, typed)}
     try:
         return {"id": rid, "result": handler(request.get("params"))}
+    except PluginError as error:  # the plugin's own error: its kind goes to the host
+        message = str(error) if typed else _describe(error)
+        return {"id": rid, "error": _error(error.kind, message, typed)}
     except Exception as error:  # plugin code failed: report it and keep serving
         traceback.print_exc(file=sys.stderr)
         sys.stderr.flush()
-        return {"id": rid, "error": _describe(error)}
+        return {"id": rid, "error": _error("Internal", _describe(error), typed)}
 
 
 def run_planner(plan, *, name, version="0.1.0", privileged=False, goal_informed=False,

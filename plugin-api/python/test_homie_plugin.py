@@ -23,6 +23,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 EXAMPLES = os.path.join(HERE, "examples")
 FIXTURES = os.path.join(HERE, "..", "..", "tests", "fixtures", "plugins")
 HELLO = {"protocol": "homie-plugin", "version": "0.1.0", "features": []}
+#: What a host of protocol 0.2 says.
+HELLO_0_2 = {"protocol": "homie-plugin", "version": "0.2.0", "features": []}
 MODELS = [
     {"name": "NoMaD", "actions": ["Go to"]},
     {"name": "RT-1-X", "actions": ["Pick", "Put", "Open", "Close"]},
@@ -248,6 +250,46 @@ class ProtocolTest(PluginTest):
                 self.assertEqual(plugin.close(), 0)
                 self.assertIn("printed output goes to stderr", plugin.stderr_text())
                 self.assertIn("Traceback", plugin.stderr_text())
+
+    def test_a_new_host_gets_errors_with_their_kind(self):
+        path = self.write_script("""
+            from homie_plugin import Exhausted, InvalidRequest, run_planner
+            def plan(request):
+                if request["round"] == 1:
+                    raise Exhausted("no more answers")
+                if request["round"] == 2:
+                    raise InvalidRequest("round two is not for me")
+                raise ValueError("boom")
+            run_planner(plan, name="typed")
+            """)
+        for framing in ("lines", "length"):
+            with self.subTest(framing=framing):
+                plugin = self.spawn(path, framing=framing)
+                self.assertEqual(plugin.result("hello", HELLO_0_2)["version"], "0.2.0")
+                self.assertEqual(plugin.call("plan", {"round": 1})["error"],
+                                 {"Exhausted": "no more answers"})
+                self.assertEqual(plugin.call("plan", {"round": 2})["error"],
+                                 {"InvalidRequest": "round two is not for me"})
+                self.assertEqual(plugin.call("plan", {"round": 3})["error"],
+                                 {"Internal": "ValueError: boom"})
+                self.assertIn("unknown method `step`",
+                              plugin.call("step", {})["error"]["InvalidRequest"])
+                plugin.send_raw(b"not json")
+                self.assertIn("invalid request",
+                              json.loads(plugin.receive())["error"]["InvalidRequest"])
+                self.assertEqual(plugin.close(), 0)
+
+    def test_an_old_host_gets_errors_as_strings(self):
+        path = self.write_script("""
+            from homie_plugin import Exhausted, run_planner
+            def plan(request):
+                raise Exhausted("no more answers")
+            run_planner(plan, name="typed")
+            """)
+        plugin = self.spawn(path)
+        self.assertEqual(plugin.result("hello", HELLO)["version"], "0.1.0")
+        self.assertEqual(plugin.call("plan", {"round": 1})["error"], "Exhausted: no more answers")
+        self.assertEqual(plugin.close(), 0)
 
     def test_skill_exceptions_and_nan(self):
         path = self.write_script("""
