@@ -14,16 +14,22 @@
 //! - Skills run at the control rate ([`CONTROL_HZ`]); the host steps physics at [`PHYSICS_HZ`].
 
 pub mod action;
+pub mod digest;
 pub mod error;
 pub mod ffi;
 pub mod kinematics;
 pub mod planner;
+pub mod protocol;
+pub mod remote;
 pub mod serve;
 pub mod skill;
+pub mod stream;
 pub mod text;
+#[cfg(feature = "wasm-guest")]
+pub mod wasm_guest;
 
 pub use action::{Action, Subtask, SubtaskParseError};
-pub use error::PluginError;
+pub use error::{ErrorKind, PluginError};
 pub use kinematics::{ArmSpec, RobotSpec};
 pub use planner::{
     Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
@@ -39,7 +45,8 @@ pub use skill::{
 use serde::{Deserialize, Serialize};
 
 /// Version of this contract. A host accepts a plugin whose `major` equals its own and whose `minor`
-/// is not greater than its own.
+/// is not greater than its own (checked in one place for every transport:
+/// [`protocol::accept_api`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub struct ApiVersion {
     /// Incremented on every incompatible change.

@@ -2,6 +2,7 @@
 
 mod determinism;
 mod emmoe;
+mod error_kinds;
 mod errors;
 mod experiment;
 mod faults;
