@@ -156,7 +156,7 @@ fn reference_compatible_numbers_match_the_hand_computation() {
 #[test]
 fn corrected_numbers_match_the_hand_computation() {
     let report = run(ScoreMode::Corrected);
-    // Hand computation with EMMOE.md §3 (homie-metrics). Steps 1..n-1 from the last round's
+    // Hand computation with docs/emmoe.md §3 (homie-metrics). Steps 1..n-1 from the last round's
     // history, actions in any case, names normalized and resolved (a shared alias counts as the
     // one the task's keypaths use), step n = the last round's own subtask: a successful End when
     // it is [End] in any case, else a failed step. Re-plans = failed steps followed by another.

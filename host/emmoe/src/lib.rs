@@ -16,7 +16,7 @@
 //! - [`import()`] writes homie task files and an alias table from `data/` and `name_dict.txt`.
 //! - [`score()`] scores one model's runs (`exp/<model>`) in one of two [`ScoreMode`]s:
 //!   [`ScoreMode::Corrected`] reads each trajectory properly and scores it with `homie-metrics`
-//!   (the definitions of EMMOE.md §3); [`ScoreMode::ReferenceCompatible`] reproduces the
+//!   (the definitions of `docs/emmoe.md` §3); [`ScoreMode::ReferenceCompatible`] reproduces the
 //!   authors' published notebooks exactly, quirks included. The module documentation of
 //!   [`score`](mod@score) lists every difference.
 //!

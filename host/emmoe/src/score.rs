@@ -26,7 +26,7 @@
 //!
 //! **Corrected** ([`ScoreMode::Corrected`]) builds one `homie_metrics::TrialRecord` per trial
 //! ([`records`](super::records)) and scores them with `homie_metrics::score`, so the definitions
-//! are those of EMMOE.md §3. It differs from the reference reading in exactly these ways:
+//! are those of `docs/emmoe.md` §3. It differs from the reference reading in exactly these ways:
 //! - steps 1 … n-1 come from the last round's history, parsed strictly
 //!   ([`parse_history`](super::parse_history)); actions are read case-insensitively (`go to`,
 //!   `GO TO` are Go to) and names resolved through the checked alias table after normalisation
@@ -60,7 +60,7 @@ use std::str::FromStr;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ScoreMode {
-    /// EMMOE.md §3 as homie scores its own runs (the default).
+    /// `docs/emmoe.md` §3 as homie scores its own runs (the default).
     Corrected,
     /// The authors' notebooks, quirks included, to reproduce published numbers.
     ReferenceCompatible,

@@ -1,4 +1,4 @@
-//! EMMOE's error codes (`shared/EMMOE.md` §2), their detection order and the paper's buckets.
+//! EMMOE's error codes (`docs/emmoe.md` §2), their detection order and the paper's buckets.
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -55,7 +55,7 @@ impl ErrorCode {
         ErrorCode::E2,
     ];
 
-    /// Every code in the order the host checks them (EMMOE.md §2, "order" column).
+    /// Every code in the order the host checks them (`docs/emmoe.md` §2, "order" column).
     pub const PIPELINE: [ErrorCode; 11] = [
         ErrorCode::F1,
         ErrorCode::L1,

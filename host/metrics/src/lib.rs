@@ -1,7 +1,7 @@
 //! # homie metrics
 //!
 //! Pure scoring of recorded trials in the style of EMMOE (arXiv 2503.08604, see
-//! `shared/EMMOE.md` §3): no physics, no I/O, only data in and numbers out.
+//! `docs/emmoe.md` §3): no physics, no I/O, only data in and numbers out.
 //!
 //! - [`TrialRecord`] is what the host records for one trial; its names are already canonical
 //!   (the host resolves aliases before scoring), so they are compared as plain strings.

@@ -1,4 +1,4 @@
-//! Per-trial metrics (EMMOE.md §3): node matching, task progress, success, the PLWSR term and
+//! Per-trial metrics (`docs/emmoe.md` §3): node matching, task progress, success, the PLWSR term and
 //! re-plans.
 
 use crate::{Step, TrialRecord};
