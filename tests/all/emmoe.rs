@@ -2,10 +2,10 @@
 //! its runs in both modes, against numbers worked out by hand.
 
 use homie_emmoe::{self as emmoe, EmmoeError, ScoreMode, ScoreReport, SplitScore};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 fn fixture() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/emmoe")
+    homie_tests::root().join("tests/fixtures/emmoe")
 }
 
 fn run(mode: ScoreMode) -> ScoreReport {

@@ -4,7 +4,6 @@
 //! ("deliberate error at tick N") and keeps serving; a process plugin of protocol 0.1, whose
 //! errors are plain strings, is still understood.
 
-use crate::wasm_guests::guests;
 use homie::conformance::micro_scene;
 use homie::plugins::process::Framing;
 use homie::plugins::{PluginSpec, Transport};
@@ -13,6 +12,7 @@ use homie_plugin_api::{
     API_VERSION, Action, ErrorKind, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo,
     SkillObservation, SkillRequest,
 };
+use homie_tests::guests::guests;
 use homie_tests::root;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -99,7 +99,7 @@ fn python(script: PathBuf, framing: Framing) -> Transport {
 fn transports() -> Vec<(&'static str, Box<dyn Skill>)> {
     let script = root().join("tests/fixtures/plugins/error_skill.py");
     let native = Transport::Native {
-        path: env!("HOMIE_NATIVE_PANIC").into(),
+        path: homie_tests::artifacts::NATIVE_PANIC.into(),
         sha256: None,
     };
     let wasm = Transport::Wasm {

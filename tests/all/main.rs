@@ -1,5 +1,7 @@
 //! End-to-end tests over the whole workspace (one test binary, as in wasmtime's `tests/all`).
 
+mod artifacts;
+mod cli;
 mod determinism;
 mod emmoe;
 mod error_kinds;
@@ -7,15 +9,15 @@ mod errors;
 mod experiment;
 mod faults;
 mod golden;
+mod header;
 mod images;
 mod llm;
 mod native;
 mod process;
+mod process_pick;
 mod replay;
+mod scenarios;
 mod skills;
 mod symbolic;
 mod wasm;
-
-/// Builds the WebAssembly guest components (shared with homie-wasm's own tests).
-#[path = "../../host/wasm/tests/support/mod.rs"]
-mod wasm_guests;
+mod wasm_runtime;

@@ -8,10 +8,10 @@ use homie_plugin_api::Action;
 use homie_tests::{assert_all_succeed, experiment_config, run_experiment};
 use std::path::Path;
 
-const PICK: &str = env!("HOMIE_NATIVE_PICK");
-const KEYPATH: &str = env!("HOMIE_NATIVE_KEYPATH");
-const PANIC: &str = env!("HOMIE_NATIVE_PANIC");
-const WRONG_API: &str = env!("HOMIE_NATIVE_WRONG_API");
+use homie_tests::artifacts::{
+    NATIVE_KEYPATH as KEYPATH, NATIVE_PANIC as PANIC, NATIVE_PICK as PICK,
+    NATIVE_WRONG_API as WRONG_API,
+};
 
 fn experiment(
     dir: &Path,

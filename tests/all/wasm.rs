@@ -3,10 +3,10 @@
 //! component (a trap, an endless loop, unbounded allocation) fails only its own subtasks with the
 //! reason recorded while the run finishes with every trial intact.
 
-use crate::wasm_guests::guests;
 use homie::conformance::{Budgets, check, load_subject};
 use homie::experiment::{Experiment, ExperimentError};
 use homie_plugin_api::Action;
+use homie_tests::guests::guests;
 use homie_tests::{assert_all_succeed, experiment_config, run_experiment};
 use std::path::Path;
 

@@ -11,11 +11,6 @@ use homie_plugin_api::{Action, RobotSpec, Skill, SkillObservation, SkillRequest}
 use std::sync::Arc;
 use std::time::Duration;
 
-/// Builds the WebAssembly guest components (shared with homie-wasm's own tests).
-#[allow(dead_code)]
-#[path = "../../host/wasm/tests/support/mod.rs"]
-mod wasm_guests;
-
 fn sample() -> (SkillRequest, SkillObservation) {
     let scene = Arc::new(micro_scene().unwrap_or_else(|e| panic!("{e}")));
     let world = World::new(
@@ -45,7 +40,7 @@ fn sample() -> (SkillRequest, SkillObservation) {
 fn process(framing: Framing) -> ProcessSkill {
     ProcessSkill::load(&ProcessConfig {
         name: "process-pick".to_string(),
-        command: env!("HOMIE_PROCESS_PICK").into(),
+        command: homie_tests::artifacts::PROCESS_PICK.into(),
         args: Vec::new(),
         directory: ".".into(),
         framing,
@@ -58,14 +53,14 @@ fn process(framing: Framing) -> ProcessSkill {
 fn native() -> NativeSkill {
     NativeSkill::load(&NativeConfig {
         name: "native-pick".to_string(),
-        path: env!("HOMIE_NATIVE_PICK").into(),
+        path: homie_tests::artifacts::NATIVE_PICK.into(),
         sha256: None,
     })
     .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn wasm() -> homie_wasm::WasmSkill {
-    let config = homie_wasm::WasmConfig::new("wasm-pick", &wasm_guests::guests().pick);
+    let config = homie_wasm::WasmConfig::new("wasm-pick", &homie_tests::guests::guests().pick);
     homie_wasm::WasmSkill::load(&config).unwrap_or_else(|e| panic!("{e}"))
 }
 

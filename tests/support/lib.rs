@@ -1,6 +1,9 @@
-//! Shared helpers of the end-to-end tests: bundled tasks, skill sets, and trials driven by a
-//! scripted planner.
+//! What the integration tests (`tests/all`) share: the plugins they load ([`artifacts`],
+//! [`guests`]), a local model server ([`llm_server`]), bundled tasks, skill sets, and trials
+//! driven by a scripted planner.
 
+pub mod artifacts;
+pub mod guests;
 pub mod llm_server;
 
 use homie::journal::{JournalLine, RoundRecord};

@@ -15,7 +15,7 @@ pub(super) struct Recording<'a> {
 }
 
 impl<'a> Recording<'a> {
-    pub fn new(inner: &'a mut dyn Skill) -> Self {
+    pub(super) fn new(inner: &'a mut dyn Skill) -> Self {
         Recording {
             inner,
             commands: Vec::new(),

@@ -1,5 +1,5 @@
 //! Experiments: a configuration ([`config`]) run over its tasks and trials. The trials are
-//! scheduled over workers ([`schedule`]), each committed into the run directory as it finishes
+//! scheduled over workers (`schedule.rs`), each committed into the run directory as it finishes
 //! ([`run_dir`], which also describes the layout), and the run is scored from the committed
 //! trials' records, which their journals carry. Progress goes to a [`RunObserver`].
 

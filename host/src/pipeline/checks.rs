@@ -100,32 +100,16 @@ pub fn resolved_names(
     })
 }
 
-/// Runs the pre-execution checks on a parsed answer.
+/// Runs the pre-execution checks on a parsed answer, in EMMOE's order: the format (F1), the
+/// one hand (L1, L2), closed containers (L3), affordances (L4), grounding (F2), distance (D1, D2).
 pub fn precheck(
     world: &World,
     parsed: &ParsedResponse,
     models: &[ModelInfo],
     limits: DistanceLimits,
 ) -> Result<Grounded, Rejection> {
-    let action_text = parsed.action_lower();
-    // F1: the action (and the model, when given) must be offered.
-    let Some(action) = parsed.action else {
-        return Err(reject(ErrorCode::F1, &action_text, ""));
-    };
-    let model = match &parsed.model {
-        Some(line) => Some(
-            match_model(line, models)
-                .ok_or_else(|| reject(ErrorCode::F1, &action_text, ""))?
-                .name
-                .clone(),
-        ),
-        None => None,
-    };
-    let Some(subtask) = parsed.subtask() else {
-        return Err(reject(ErrorCode::F1, &action_text, ""));
-    };
-    let verb = action.lower();
-    if action == Action::End {
+    let (subtask, model) = check_format(parsed, models)?;
+    if subtask.action == Action::End {
         return Ok(Grounded {
             subtask,
             target: None,
@@ -133,84 +117,165 @@ pub fn precheck(
             model,
         });
     }
-    let target_name = subtask.target.clone().unwrap_or_default();
-    let place_name = subtask.place.clone().unwrap_or_default();
-    let target = resolve(world, &target_name);
-    let place = subtask.place.as_ref().and_then(|p| resolve(world, p));
-    let held = world.held();
-
-    // L1 / L2: one hand.
-    if held.is_some() && matches!(action, Action::Pick | Action::Open | Action::Close) {
-        return Err(reject(ErrorCode::L1, verb, &target_name));
-    }
-    if held.is_none() && action == Action::Put {
-        return Err(reject(ErrorCode::L2, verb, &target_name));
-    }
-    // L3: closed containers.
-    let closed = |p: EntityId| {
-        let a = world.entity(p).affordances;
-        a.container && a.openable && world.is_open(p) == Some(false)
-    };
-    if action == Action::Put && place.is_some_and(closed) {
-        return Err(reject(ErrorCode::L3, verb, &place_name));
-    }
-    if action == Action::Pick
-        && let Some(container) = target.and_then(|t| closed_container(world, t))
-    {
-        return Err(reject(ErrorCode::L3, verb, &world.entity(container).name));
-    }
-    // L4: affordances.
-    let affords = |id: EntityId| world.entity(id).affordances;
-    match action {
-        Action::Open | Action::Close => {
-            if target.is_some_and(|t| !affords(t).openable) {
-                return Err(reject(ErrorCode::L4, verb, &target_name));
-            }
-        }
-        Action::Pick => {
-            if target.is_some_and(|t| !affords(t).graspable) {
-                return Err(reject(ErrorCode::L4, verb, &target_name));
-            }
-        }
-        Action::Put => {
-            if target.is_some() && target != held {
-                return Err(reject(ErrorCode::L4, verb, &target_name));
-            }
-            if place.is_some_and(|p| {
-                let a = affords(p);
-                !(a.receptacle || a.container) || world.entity(p).kind == TargetKind::Room
-            }) {
-                return Err(reject(ErrorCode::L4, verb, &place_name));
-            }
-        }
-        Action::GoTo | Action::End => {}
-    }
-    // F2: grounding.
-    let Some(target) = target else {
-        return Err(reject(ErrorCode::F2, verb, &target_name));
-    };
-    if action == Action::Put && place.is_none() {
-        return Err(reject(ErrorCode::F2, verb, &place_name));
-    }
-    // D1 / D2: distance from the base to what the hand must reach.
-    if action != Action::GoTo {
-        let reach = if action == Action::Put {
-            place.unwrap_or(target)
-        } else {
-            target
-        };
-        let distance = world.base_distance(reach);
-        if distance > limits.far {
-            return Err(reject(ErrorCode::D1, verb, &target_name));
-        }
-        if distance < limits.near {
-            return Err(reject(ErrorCode::D2, verb, &target_name));
-        }
-    }
+    let named = Named::resolve(world, &subtask);
+    named.check_hand()?;
+    named.check_closed()?;
+    named.check_affordances()?;
+    let (target, place) = named.check_grounding()?;
+    named.check_distance(target, place, limits)?;
     Ok(Grounded {
         subtask,
         target: Some(target),
         place,
         model,
     })
+}
+
+/// F1: the action (and the model, when one is named) must be offered, and the subtask well
+/// formed; returns it with the offered model's name.
+fn check_format(
+    parsed: &ParsedResponse,
+    models: &[ModelInfo],
+) -> Result<(Subtask, Option<String>), Rejection> {
+    let format_error = || reject(ErrorCode::F1, &parsed.action_lower(), "");
+    parsed.action.ok_or_else(format_error)?;
+    let model = match &parsed.model {
+        Some(line) => Some(
+            match_model(line, models)
+                .ok_or_else(format_error)?
+                .name
+                .clone(),
+        ),
+        None => None,
+    };
+    let subtask = parsed.subtask().ok_or_else(format_error)?;
+    Ok((subtask, model))
+}
+
+/// A subtask's names as written and what they resolve to, with the world they are checked in.
+struct Named<'a> {
+    world: &'a World,
+    action: Action,
+    verb: &'static str,
+    target_name: String,
+    place_name: String,
+    target: Option<EntityId>,
+    place: Option<EntityId>,
+    held: Option<EntityId>,
+}
+
+impl<'a> Named<'a> {
+    fn resolve(world: &'a World, subtask: &Subtask) -> Named<'a> {
+        let target_name = subtask.target.clone().unwrap_or_default();
+        let place_name = subtask.place.clone().unwrap_or_default();
+        Named {
+            world,
+            action: subtask.action,
+            verb: subtask.action.lower(),
+            target: resolve(world, &target_name),
+            place: subtask.place.as_ref().and_then(|p| resolve(world, p)),
+            held: world.held(),
+            target_name,
+            place_name,
+        }
+    }
+
+    fn reject(&self, code: ErrorCode, name: &str) -> Rejection {
+        reject(code, self.verb, name)
+    }
+
+    /// L1, L2: one hand.
+    fn check_hand(&self) -> Result<(), Rejection> {
+        let picks_or_operates = matches!(self.action, Action::Pick | Action::Open | Action::Close);
+        if self.held.is_some() && picks_or_operates {
+            return Err(self.reject(ErrorCode::L1, &self.target_name));
+        }
+        if self.held.is_none() && self.action == Action::Put {
+            return Err(self.reject(ErrorCode::L2, &self.target_name));
+        }
+        Ok(())
+    }
+
+    /// L3: no put into, and no pick from, a closed container.
+    fn check_closed(&self) -> Result<(), Rejection> {
+        let world = self.world;
+        let closed = |p: EntityId| {
+            let a = world.entity(p).affordances;
+            a.container && a.openable && world.is_open(p) == Some(false)
+        };
+        if self.action == Action::Put && self.place.is_some_and(closed) {
+            return Err(self.reject(ErrorCode::L3, &self.place_name));
+        }
+        if self.action == Action::Pick
+            && let Some(container) = self.target.and_then(|t| closed_container(world, t))
+        {
+            return Err(self.reject(ErrorCode::L3, &world.entity(container).name));
+        }
+        Ok(())
+    }
+
+    /// L4: the target must afford the action (and a put's place must take objects).
+    fn check_affordances(&self) -> Result<(), Rejection> {
+        let world = self.world;
+        let affords = |id: EntityId| world.entity(id).affordances;
+        let refused = match self.action {
+            Action::Open | Action::Close => self.target.is_some_and(|t| !affords(t).openable),
+            Action::Pick => self.target.is_some_and(|t| !affords(t).graspable),
+            Action::Put => {
+                if self.target.is_some() && self.target != self.held {
+                    return Err(self.reject(ErrorCode::L4, &self.target_name));
+                }
+                let takes_nothing = |p: EntityId| {
+                    let a = affords(p);
+                    !(a.receptacle || a.container) || world.entity(p).kind == TargetKind::Room
+                };
+                if self.place.is_some_and(takes_nothing) {
+                    return Err(self.reject(ErrorCode::L4, &self.place_name));
+                }
+                false
+            }
+            Action::GoTo | Action::End => false,
+        };
+        if refused {
+            return Err(self.reject(ErrorCode::L4, &self.target_name));
+        }
+        Ok(())
+    }
+
+    /// F2: the target (and a put's place) must name something in the scene.
+    fn check_grounding(&self) -> Result<(EntityId, Option<EntityId>), Rejection> {
+        let Some(target) = self.target else {
+            return Err(self.reject(ErrorCode::F2, &self.target_name));
+        };
+        if self.action == Action::Put && self.place.is_none() {
+            return Err(self.reject(ErrorCode::F2, &self.place_name));
+        }
+        Ok((target, self.place))
+    }
+
+    /// D1, D2: what the hand must reach (a put's place, else the target) must be neither too
+    /// far from the base nor too near.
+    fn check_distance(
+        &self,
+        target: EntityId,
+        place: Option<EntityId>,
+        limits: DistanceLimits,
+    ) -> Result<(), Rejection> {
+        if self.action == Action::GoTo {
+            return Ok(());
+        }
+        let reach = if self.action == Action::Put {
+            place.unwrap_or(target)
+        } else {
+            target
+        };
+        let distance = self.world.base_distance(reach);
+        if distance > limits.far {
+            return Err(self.reject(ErrorCode::D1, &self.target_name));
+        }
+        if distance < limits.near {
+            return Err(self.reject(ErrorCode::D2, &self.target_name));
+        }
+        Ok(())
+    }
 }

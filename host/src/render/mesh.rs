@@ -104,7 +104,7 @@ pub(crate) struct Palette {
 
 impl Palette {
     /// The scene's colours.
-    pub fn of(world: &World) -> Palette {
+    pub(super) fn of(world: &World) -> Palette {
         Palette {
             wall: WALL,
             entities: world

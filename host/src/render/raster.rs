@@ -28,7 +28,7 @@ pub(crate) struct Camera {
 impl Camera {
     /// A camera at `eye` looking along heading `yaw` (rad, about z), tilted `pitch_down` below
     /// the horizon.
-    pub fn new(eye: Vector, yaw: f32, pitch_down: f32, far: f32) -> Camera {
+    pub(super) fn new(eye: Vector, yaw: f32, pitch_down: f32, far: f32) -> Camera {
         let (sy, cy) = yaw.sin_cos();
         let (sp, cp) = pitch_down.sin_cos();
         let forward = Vector::new(cy * cp, sy * cp, -sp);
@@ -61,7 +61,7 @@ pub(crate) struct Frame {
 
 impl Frame {
     /// An empty frame of `size × size` pixels.
-    pub fn new(size: u32) -> Frame {
+    pub(super) fn new(size: u32) -> Frame {
         let n = size as usize * size as usize;
         Frame {
             size,
@@ -71,7 +71,7 @@ impl Frame {
     }
 
     /// Clears both targets.
-    pub fn clear(&mut self) {
+    pub(super) fn clear(&mut self) {
         self.inv_depth.fill(0.0);
         self.triangle.fill(EMPTY);
     }

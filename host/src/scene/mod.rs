@@ -1,4 +1,4 @@
-//! Scene files: the TOML format ([`format`]), its validation, and the validated model ([`model`]).
+//! Scene files: the TOML format ([`format`](mod@format)), its validation, and the validated model ([`model`]).
 //!
 //! Every error names the file, line and field ([`SourceError`]).
 

@@ -11,9 +11,9 @@ use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
 /// Physics step, s.
-pub const PHYSICS_DT: f64 = 1.0 / PHYSICS_HZ as f64;
+pub(super) const PHYSICS_DT: f64 = 1.0 / PHYSICS_HZ as f64;
 /// Physics steps per control tick.
-pub const SUBSTEPS: u32 = PHYSICS_HZ / CONTROL_HZ;
+pub(super) const SUBSTEPS: u32 = PHYSICS_HZ / CONTROL_HZ;
 /// Stiffness of the handle grasp's spring, N/m.
 const HANDLE_STIFFNESS: f64 = 400.0;
 /// Damping of the handle grasp's spring, N·s/m.
@@ -356,6 +356,6 @@ impl World {
 }
 
 /// Euclidean distance.
-pub fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(super) fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }

@@ -1,5 +1,5 @@
 //! Building guests: compiling a guest crate for `wasm32-unknown-unknown` and turning its core
-//! module into a component (`homie wasm build` and the tests use this).
+//! module into a component (`homie plugins build-wasm` and the tests use this).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -13,7 +13,7 @@ const IDLE: Duration = Duration::from_millis(1500);
 
 /// One canned answer.
 #[derive(Debug, Clone)]
-pub struct Canned {
+pub(crate) struct Canned {
     pub status: u16,
     pub headers: Vec<(String, String)>,
     pub body: String,
@@ -23,7 +23,7 @@ pub struct Canned {
 
 impl Canned {
     /// `status` with `body`.
-    pub fn new(status: u16, body: impl Into<String>) -> Canned {
+    pub(crate) fn new(status: u16, body: impl Into<String>) -> Canned {
         Canned {
             status,
             headers: Vec::new(),
@@ -33,25 +33,25 @@ impl Canned {
     }
 
     /// A 200 chat completion answering `text` (finish reason `stop`, 12 + 5 tokens).
-    pub fn answer(text: &str) -> Canned {
+    pub(crate) fn answer(text: &str) -> Canned {
         Canned::new(200, completion(text, "stop"))
     }
 
     /// With one more header.
-    pub fn header(mut self, name: &str, value: &str) -> Canned {
+    pub(crate) fn header(mut self, name: &str, value: &str) -> Canned {
         self.headers.push((name.into(), value.into()));
         self
     }
 
     /// Answering after `seconds`.
-    pub fn delayed(mut self, seconds: f64) -> Canned {
+    pub(crate) fn delayed(mut self, seconds: f64) -> Canned {
         self.delay = Duration::from_secs_f64(seconds);
         self
     }
 }
 
 /// A chat-completions body with `content` and `finish_reason`.
-pub fn completion(content: &str, finish_reason: &str) -> String {
+pub(crate) fn completion(content: &str, finish_reason: &str) -> String {
     serde_json::json!({
         "id": "cmpl-1",
         "object": "chat.completion",
@@ -67,7 +67,7 @@ pub fn completion(content: &str, finish_reason: &str) -> String {
 
 /// A request as the server received it.
 #[derive(Debug, Clone)]
-pub struct Recorded {
+pub(crate) struct Recorded {
     pub method: String,
     pub path: String,
     /// Header names lower-cased.
@@ -77,7 +77,7 @@ pub struct Recorded {
 
 impl Recorded {
     /// The value of header `name` (lower-case).
-    pub fn header(&self, name: &str) -> Option<&str> {
+    pub(crate) fn header(&self, name: &str) -> Option<&str> {
         self.headers
             .iter()
             .find(|(n, _)| n == name)
@@ -85,13 +85,13 @@ impl Recorded {
     }
 
     /// The body as JSON.
-    pub fn json(&self) -> serde_json::Value {
+    pub(crate) fn json(&self) -> serde_json::Value {
         serde_json::from_str(&self.body).expect("request body is JSON")
     }
 }
 
 /// The server; [`ScriptedServer::finish`] waits for it to serve its queue.
-pub struct ScriptedServer {
+pub(crate) struct ScriptedServer {
     port: u16,
     requests: Arc<Mutex<Vec<Recorded>>>,
     thread: Option<JoinHandle<()>>,
@@ -99,7 +99,7 @@ pub struct ScriptedServer {
 
 impl ScriptedServer {
     /// Starts serving `queue`, one response per connection, in order.
-    pub fn start(queue: Vec<Canned>) -> ScriptedServer {
+    pub(crate) fn start(queue: Vec<Canned>) -> ScriptedServer {
         let listener = TcpListener::bind("127.0.0.1:0").expect("binds");
         let port = listener.local_addr().expect("address").port();
         listener.set_nonblocking(true).expect("nonblocking");
@@ -142,17 +142,17 @@ impl ScriptedServer {
     }
 
     /// `http://127.0.0.1:<port>/v1`.
-    pub fn base_url(&self) -> String {
+    pub(crate) fn base_url(&self) -> String {
         format!("http://127.0.0.1:{}/v1", self.port)
     }
 
     /// The requests received so far.
-    pub fn requests(&self) -> Vec<Recorded> {
+    pub(crate) fn requests(&self) -> Vec<Recorded> {
         self.requests.lock().expect("lock").clone()
     }
 
     /// Waits until the queue is served (or the server idled out) and returns every request.
-    pub fn finish(mut self) -> Vec<Recorded> {
+    pub(crate) fn finish(mut self) -> Vec<Recorded> {
         if let Some(thread) = self.thread.take() {
             thread.join().expect("server thread");
         }
@@ -218,7 +218,7 @@ fn serve(stream: TcpStream, canned: &Canned, recorded: &Mutex<Vec<Recorded>>) {
 }
 
 /// A round-3 request whose host prompt is `SYSTEM` / `user`.
-pub fn sample_request(user: &str) -> PlanRequest {
+pub(crate) fn sample_request(user: &str) -> PlanRequest {
     PlanRequest {
         round: 3,
         reask: 0,

@@ -1,5 +1,5 @@
 //! The experiment configuration (`config.toml`): which tasks, how many trials, which planner
-//! and skills, and the loop's limits. The file as written ([`raw`], private here) is validated
+//! and skills, and the loop's limits. The file as written (`raw.rs`, private here) is validated
 //! once into a [`Config`] of plain typed values; relative paths are resolved against the file's
 //! directory. Callers change a loaded configuration only through its `with_*` methods, which keep
 //! the resolved copy written into the run directory true.

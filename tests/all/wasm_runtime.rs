@@ -1,8 +1,6 @@
 //! homie-wasm end to end: the example guests against their built-in originals, the sandbox's
 //! limits on misbehaving guests, and the compiled-component cache.
 
-mod support;
-
 use homie_planners::OraclePlanner;
 use homie_plugin_api::{
     API_VERSION, Action, ArmCommand, HistoryEntry, ModelInfo, Observation, PlanRequest, Planner,
@@ -11,10 +9,10 @@ use homie_plugin_api::{
 };
 use homie_skills::Pick;
 use homie_skills::testing::Sim;
+use homie_tests::guests::guests;
 use homie_wasm::{WasmConfig, WasmError, WasmLimits, WasmPlanner, WasmPlugin, WasmSkill, load_any};
 use std::path::Path;
 use std::time::{Duration, Instant};
-use support::guests;
 
 /// A configuration whose cache lives in `cache` (never the user's).
 fn config(name: &str, path: &Path, cache: &Path) -> WasmConfig {

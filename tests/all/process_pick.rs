@@ -3,13 +3,12 @@
 use homie::conformance::{Budgets, check_skill};
 use homie::experiment::Experiment;
 use homie::plugins::process::{Framing, ProcessConfig, ProcessSkill};
-use std::path::Path;
 use std::time::Duration;
 
-const BINARY: &str = env!("CARGO_BIN_EXE_homie-process-pick");
+const BINARY: &str = homie_tests::artifacts::PROCESS_PICK;
 
 fn repo() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    homie_tests::root()
 }
 
 #[test]

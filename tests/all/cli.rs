@@ -17,7 +17,7 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 }
 
 fn repo() -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    homie_tests::root()
 }
 
 #[test]

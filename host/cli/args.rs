@@ -1,0 +1,171 @@
+//! The command line's arguments (clap).
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// homie: an EMMOE-style benchmark host for embodied mobile manipulation.
+#[derive(Debug, Parser)]
+#[command(name = "homie", version, about)]
+pub(crate) struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub(crate) enum Command {
+    /// Run an experiment and print its metrics.
+    Run {
+        /// The experiment configuration.
+        #[arg(default_value = "config.toml")]
+        config: PathBuf,
+        /// Run directory (default: `<experiment.output>/<experiment.name>`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not draw a progress bar.
+        #[arg(long)]
+        quiet: bool,
+        /// Neither read nor write the `llm` planner's response cache: every ask goes to the
+        /// endpoint.
+        #[arg(long)]
+        no_cache: bool,
+    },
+    /// Run the conformance battery on a plugin: a built-in one, a `[plugins.*]` entry of
+    /// `--config`, or a plugin's own `plugin.toml`. Exits with status 1 when a check fails.
+    Conformance {
+        /// The plugin's name, or the path of its `plugin.toml`.
+        plugin: String,
+        /// A configuration declaring the plugin.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Also write the report as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Episodes for the memory-growth check.
+        #[arg(long, default_value_t = 100)]
+        episodes: u32,
+        /// Latency budget: largest 99th percentile of one call, ms.
+        #[arg(long, default_value_t = 20.0)]
+        p99_ms: f64,
+    },
+    /// Play a task yourself: you are the planner. Each round shows what the robot observes, the
+    /// feedback and the inventory, and reads one subtask typed at the prompt (`[Pick, apple]`);
+    /// the skills execute it. Prompts go to standard error; the trial's result to standard output.
+    Play {
+        /// The task id (default: the configuration's first task).
+        task: Option<String>,
+        /// The configuration whose tasks, skills and limits to use.
+        #[arg(long, default_value = "config.toml")]
+        config: PathBuf,
+        /// Run directory (default: `<experiment.output>/play`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure an experiment's speed: run it `--repeat` times (journals go to a temporary
+    /// directory) and report the median wall time, trials per second and physics steps per
+    /// second.
+    Bench {
+        /// The experiment configuration.
+        #[arg(default_value = "config.toml")]
+        config: PathBuf,
+        /// Runs to take the median of.
+        #[arg(long, default_value_t = 3)]
+        repeat: u32,
+        /// Trials at once (default: the configuration's `workers`).
+        #[arg(long)]
+        workers: Option<u32>,
+    },
+    /// Check scenes, task files, suite declarations and configurations: names resolve, keypaths
+    /// and expert paths are executable and reach the goals, counts match the suite. Exits with
+    /// status 1 when a problem is found.
+    Validate {
+        /// Files or task directories (default: the bundled suite, scenes/suite.toml).
+        paths: Vec<PathBuf>,
+        /// Also run the oracle planner with the built-in skills on every task (3 trials each)
+        /// and list the tasks it finishes in fewer than 2.
+        #[arg(long)]
+        solve: bool,
+        /// Run directory of the `--solve` run.
+        #[arg(long, default_value = "runs/validate")]
+        out: PathBuf,
+        /// Seed of the `--solve` run.
+        #[arg(long, default_value_t = 2025)]
+        seed: u64,
+        /// Do not draw a progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Work with the original EMMOE-100 benchmark's files.
+    Emmoe {
+        /// What to do.
+        #[command(subcommand)]
+        command: EmmoeCommand,
+    },
+    /// Inspect plugins.
+    Plugins {
+        /// What to do with them.
+        #[command(subcommand)]
+        command: PluginsCommand,
+    },
+}
+
+/// `homie emmoe …`.
+#[derive(Debug, Subcommand)]
+pub(crate) enum EmmoeCommand {
+    /// Turn EMMOE-100's `info.txt` + `keypath.json` files into homie task files, and its alias
+    /// file into an alias table. Problems are listed with file and line; none is dropped silently.
+    Import {
+        /// The `EMMOE-100/data` folder (holding `train/` and `test/`).
+        #[arg(long)]
+        data: PathBuf,
+        /// The original alias file (`name_dict.txt`).
+        #[arg(long)]
+        names: PathBuf,
+        /// Where to write `tasks/train.toml`, `tasks/test.toml` and `aliases.toml`.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Score the original system's runs (`exp/<MODEL>/<task>/<trial>/conversation.json`).
+    Score {
+        /// One model's run folder, `exp/<MODEL>`.
+        #[arg(long)]
+        exp: PathBuf,
+        /// The `EMMOE-100/data` folder.
+        #[arg(long)]
+        data: PathBuf,
+        /// The original alias file (`name_dict.txt`).
+        #[arg(long)]
+        names: PathBuf,
+        /// Reproduce the authors' published notebooks exactly, quirks included (default: the
+        /// corrected definitions).
+        #[arg(long)]
+        reference_compatible: bool,
+        /// Print the report as one JSON object instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// `homie plugins …`.
+#[derive(Debug, Subcommand)]
+pub(crate) enum PluginsCommand {
+    /// List the built-in plugins and those a configuration declares (each process plugin is
+    /// started for its handshake).
+    List {
+        /// A configuration whose `[plugins.*]` entries to list as well.
+        config: Option<PathBuf>,
+    },
+    /// Build a WebAssembly guest crate (`cargo build --release --target
+    /// wasm32-unknown-unknown`) and turn it into a component ready for `kind = "wasm"`.
+    BuildWasm {
+        /// The guest crate's directory (holding its Cargo.toml).
+        crate_dir: PathBuf,
+        /// Where to write the component (default: `<crate name>.wasm` in the current directory).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Cargo target directory for the guest build (default: the guest crate's own).
+        #[arg(long)]
+        target_dir: Option<PathBuf>,
+    },
+}

@@ -1,0 +1,83 @@
+//! The `homie` command line: runs experiments, checks plugins, scenes and suites, and scores the
+//! original EMMOE-100 runs. Everything it does is in the `homie` and `homie-emmoe` libraries;
+//! this binary parses arguments, draws progress and maps failures to exit statuses (2: bad input,
+//! 1: a failure while running or a negative verdict).
+
+mod args;
+mod check;
+mod emmoe;
+mod error;
+mod experiment;
+mod plugins;
+mod progress;
+
+use args::{Cli, Command, PluginsCommand};
+use clap::Parser;
+use error::CliError;
+use tracing_subscriber::EnvFilter;
+
+fn main() {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            EnvFilter::try_from_env("HOMIE_LOG").unwrap_or_else(|_| EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    // Plugin panics are contained and recorded by the host; keep them out of the terminal.
+    std::panic::set_hook(Box::new(|info| tracing::warn!("panic: {info}")));
+    match dispatch(Cli::parse()) {
+        Ok(text) => print!("{text}"),
+        Err(CliError::Failed(report)) => {
+            print!("{report}");
+            std::process::exit(1);
+        }
+        Err(error) => {
+            eprintln!("error: {error}");
+            std::process::exit(error.exit_code());
+        }
+    }
+}
+
+/// Runs the command; returns the text to print on success.
+fn dispatch(cli: Cli) -> Result<String, CliError> {
+    match cli.command {
+        Command::Run {
+            config,
+            out,
+            quiet,
+            no_cache,
+        } => experiment::run(&config, out, quiet, no_cache),
+        Command::Emmoe { command } => emmoe::emmoe(command),
+        Command::Play { task, config, out } => experiment::play(task, &config, out),
+        Command::Bench {
+            config,
+            repeat,
+            workers,
+        } => experiment::bench(&config, repeat, workers),
+        Command::Validate {
+            paths,
+            solve,
+            out,
+            seed,
+            quiet,
+        } => check::validate(paths, solve, &out, seed, quiet),
+        Command::Plugins {
+            command: PluginsCommand::List { config },
+        } => plugins::plugins_table(config.as_deref()),
+        Command::Plugins {
+            command:
+                PluginsCommand::BuildWasm {
+                    crate_dir,
+                    out,
+                    target_dir,
+                },
+        } => plugins::build_wasm(&crate_dir, out, target_dir),
+        Command::Conformance {
+            plugin,
+            config,
+            json,
+            episodes,
+            p99_ms,
+        } => check::conformance(&plugin, config, json, episodes, p99_ms),
+    }
+}
