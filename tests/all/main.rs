@@ -19,5 +19,6 @@ mod replay;
 mod scenarios;
 mod skills;
 mod symbolic;
+mod transports;
 mod wasm;
 mod wasm_runtime;
