@@ -53,6 +53,40 @@ pub struct RobotSpec {
     pub grasp_radius: f64,
     /// The arm.
     pub arm: ArmSpec,
+    /// The two-finger gripper of the physical grasp (absent: the default gripper).
+    #[serde(default)]
+    pub gripper: GripperSpec,
+}
+
+/// The two-finger gripper of [`GraspModel::Physical`](crate::GraspModel::Physical). The fingers
+/// are pads on either side of the grasp point, facing each other across the hand's lateral axis
+/// (horizontal, perpendicular to the arm's vertical plane); each pad is centred on the grasp
+/// point along the pointing axis.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GripperSpec {
+    /// Largest gap between the pads, m.
+    pub max_opening: f64,
+    /// Length of each pad along the pointing axis, m.
+    pub pad_length: f64,
+    /// Height of each pad across the pointing axis, in the arm's plane, m.
+    pub pad_height: f64,
+    /// Largest force each finger's motor squeezes with, N.
+    pub max_force: f64,
+    /// Speed of each finger, m/s.
+    pub speed: f64,
+}
+
+impl Default for GripperSpec {
+    /// A 16 cm parallel gripper with 4 × 3 cm pads squeezing with 20 N per finger.
+    fn default() -> Self {
+        GripperSpec {
+            max_opening: 0.16,
+            pad_length: 0.04,
+            pad_height: 0.03,
+            max_force: 20.0,
+            speed: 0.2,
+        }
+    }
 }
 
 impl Default for RobotSpec {
@@ -82,6 +116,7 @@ impl Default for RobotSpec {
                 ],
                 rest: [0.4, 0.0, 1.55, -2.6, -0.3],
             },
+            gripper: GripperSpec::default(),
         }
     }
 }

@@ -30,16 +30,16 @@ pub mod wasm_guest;
 
 pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::{ErrorKind, PluginError};
-pub use kinematics::{ArmSpec, RobotSpec};
+pub use kinematics::{ArmSpec, GripperSpec, RobotSpec};
 pub use planner::{
     Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
     Planner, PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, Usage, View,
     ViewDirection, ViewImage,
 };
 pub use skill::{
-    ArmCommand, GripperCommand, GripperState, JointInfo, JointKind, Lidar, OccupancyGrid, Skill,
-    SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus, Surface, TargetInfo,
-    TargetKind, TargetState,
+    ArmCommand, GraspModel, GripperCommand, GripperState, JointInfo, JointKind, Lidar,
+    OccupancyGrid, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus,
+    Surface, TargetInfo, TargetKind, TargetState,
 };
 
 use serde::{Deserialize, Serialize};

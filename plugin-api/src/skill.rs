@@ -158,6 +158,22 @@ impl OccupancyGrid {
     }
 }
 
+/// How the world grasps objects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GraspModel {
+    /// Habitat's magic grasp (EMMOE's): closing the gripper within
+    /// [`RobotSpec::grasp_radius`](crate::RobotSpec::grasp_radius) of an object's surface fixes it
+    /// to the gripper ([`GripperCommand::Close`]).
+    #[default]
+    Magic,
+    /// Two fingers ([`GripperSpec`](crate::kinematics::GripperSpec)) on prismatic joints close
+    /// with a bounded force: an object is held only while both touch it, by friction, and slips
+    /// or drops when the grasp is poor or the motion too fast. Objects only: handles keep the
+    /// magic grasp's spring.
+    Physical,
+}
+
 /// The request starting one execution attempt.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SkillRequest {
@@ -177,6 +193,9 @@ pub struct SkillRequest {
     pub attempt: u32,
     /// Seed for any randomness the skill uses.
     pub seed: u64,
+    /// How the world grasps (absent: magic, as before this field existed).
+    #[serde(default)]
+    pub grasp: GraspModel,
 }
 
 /// State of the gripper.
@@ -184,7 +203,7 @@ pub struct SkillRequest {
 pub struct GripperState {
     /// Whether the gripper is closed.
     pub closed: bool,
-    /// Id of the object held by the magic grasp.
+    /// Id of the object held: by the magic grasp, or (physical grasp) touched by both fingers.
     pub holding: Option<u32>,
     /// Id of the articulated target whose handle is grasped.
     pub handle: Option<u32>,

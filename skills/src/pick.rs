@@ -1,4 +1,9 @@
-//! The `pick` skill: grasp an object with the magic grasp and lift it.
+//! The `pick` skill: grasp an object and lift it.
+//!
+//! With the magic grasp the gripper closes just outside the object's surface; with the physical
+//! grasp ([`GraspModel::Physical`]) the open fingers straddle the object (its width across the
+//! fingers must fit the gripper's opening, with a margin) and close on it, the grasp point at
+//! its centre (horizontal) or the pads covering its top (top-down).
 //!
 //! The grasp is planned from the object's box and its support: top-down (pitch −π/2, grasp
 //! point just above the object's top) when the support's clearance leaves room for the hand
@@ -24,11 +29,11 @@ use crate::phase::{
     Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
     open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
 };
-use crate::reposition::{BaseMove, choose_pose};
+use crate::reposition::{BaseMove, choose_pose, choose_pose_around};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
-    Action, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
-    SkillStatus, TargetInfo,
+    Action, GraspModel, GripperSpec, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo,
+    SkillObservation, SkillRequest, SkillStatus, TargetInfo,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -42,6 +47,108 @@ pub const LIFT: f64 = 0.15;
 pub const TOP_DOWN_CLEARANCE: f64 = 0.32;
 /// Largest base shift for reaching, m.
 pub const MAX_SHIFT: f64 = 0.6;
+/// Largest base shift for reaching with fingers, m.
+pub const FINGERS_MAX_SHIFT: f64 = 1.0;
+
+/// Margin between the object's width across the fingers and the gripper's opening, m.
+const OPENING_MARGIN: f64 = 0.02;
+
+/// The hand a grasp is planned for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hand {
+    /// The magic grasp: closes within reach of the object's surface.
+    Magic,
+    /// Two fingers that must straddle the object.
+    Fingers(GripperSpec),
+}
+
+impl Hand {
+    /// The hand of a request.
+    pub fn of(request: &SkillRequest) -> Hand {
+        match request.grasp {
+            GraspModel::Magic => Hand::Magic,
+            GraspModel::Physical => Hand::Fingers(request.robot.gripper),
+        }
+    }
+
+    /// Height of a top-down grasp point above the object's centre. Fingers take a low object
+    /// at its middle (a round one below its equator would squeeze out upwards) and a tall one a
+    /// pad's length below its top.
+    fn top_down_height(&self, half_z: f64) -> f64 {
+        match self {
+            Hand::Magic => half_z + GRASP_GAP,
+            Hand::Fingers(g) => (half_z - g.pad_length).max(0.0),
+        }
+    }
+
+    /// Distance of a horizontal grasp point before the object's centre, for an object whose
+    /// near face is `face` from its centre along the approach.
+    fn horizontal_reach(&self, face: f64) -> f64 {
+        match self {
+            Hand::Magic => face + GRASP_GAP,
+            Hand::Fingers(_) => 0.0,
+        }
+    }
+
+    /// How far the pre-grasp point lies before the grasp point, for an object whose near face
+    /// is `face` from the grasp point: open fingers must arrive from outside the object.
+    fn pre_grasp(&self, face: f64) -> f64 {
+        match self {
+            Hand::Magic => PRE_GRASP,
+            Hand::Fingers(g) => PRE_GRASP + face.max(0.0) + g.pad_length / 2.0,
+        }
+    }
+
+    /// Whether an object `width` wide across the fingers fits between them.
+    fn fits(&self, width: f64) -> bool {
+        match self {
+            Hand::Magic => true,
+            Hand::Fingers(g) => width <= g.max_opening - OPENING_MARGIN,
+        }
+    }
+
+    /// The base poses tried when no grasp is reachable from here: the magic grasp closes on any
+    /// side, so moving along the line to the object suffices; fingers need the object's narrow
+    /// side across them, so positions around the base are tried too, further out.
+    fn reposition(
+        &self,
+        grid: Option<&InflatedGrid>,
+        base: [f64; 3],
+        origin: [f64; 2],
+        poi: [f64; 2],
+        clearance: f64,
+        feasible: impl FnMut([f64; 3]) -> bool,
+    ) -> Option<[f64; 3]> {
+        match self {
+            Hand::Magic => choose_pose(grid, base, origin, poi, MAX_SHIFT, clearance, feasible),
+            Hand::Fingers(_) => choose_pose_around(
+                grid,
+                base,
+                origin,
+                poi,
+                self.max_shift(),
+                clearance,
+                feasible,
+            ),
+        }
+    }
+
+    /// The largest base shift for reaching, m.
+    fn max_shift(&self) -> f64 {
+        match self {
+            Hand::Magic => MAX_SHIFT,
+            Hand::Fingers(_) => FINGERS_MAX_SHIFT,
+        }
+    }
+
+    /// Control ticks to wait for a closing gripper to take hold.
+    fn close_ticks(&self) -> u32 {
+        match self {
+            Hand::Magic => 8,
+            Hand::Fingers(g) => (g.max_opening / 2.0 / g.speed * 30.0).ceil() as u32 + 6,
+        }
+    }
+}
 
 /// How the gripper approaches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,10 +181,11 @@ pub fn plan_grasp(
     target: &TargetInfo,
     position: [f64; 3],
     base: [f64; 3],
+    hand: Hand,
 ) -> Option<GraspPlan> {
-    approach_tiers(robot, target)
+    approach_tiers(robot, target, hand)
         .iter()
-        .find_map(|tier| plan_grasp_with(robot, target, position, base, tier))
+        .find_map(|tier| plan_grasp_with(robot, target, position, base, tier, hand))
 }
 
 /// The approaches to try, in tiers of preference: top-down alone first when the support's
@@ -87,13 +195,13 @@ pub fn plan_grasp(
 /// Top-down also needs the object to stay lifted when the host returns the arm to rest after
 /// the attempt (the host judges the lift then): held from above, the object hangs its whole
 /// height below the grasp point, which at rest may be lower than where it rested.
-pub fn approach_tiers(robot: &RobotSpec, target: &TargetInfo) -> Vec<Vec<Approach>> {
+pub fn approach_tiers(robot: &RobotSpec, target: &TargetInfo, hand: Hand) -> Vec<Vec<Approach>> {
     let half = target.half_extents;
     let top_down_fits = target
         .support
         .as_ref()
         .is_none_or(|s| s.clearance >= 2.0 * half[2] + TOP_DOWN_CLEARANCE)
-        && 2.0 * half[2] + GRASP_GAP <= hang_limit(robot, target, target.position);
+        && half[2] + hand.top_down_height(half[2]) <= hang_limit(robot, target, target.position);
     if top_down_fits {
         vec![vec![Approach::TopDown], vec![Approach::Horizontal]]
     } else {
@@ -125,6 +233,7 @@ pub fn plan_grasp_with(
     position: [f64; 3],
     base: [f64; 3],
     allowed: &[Approach],
+    hand: Hand,
 ) -> Option<GraspPlan> {
     let half = target.half_extents;
     let support_z = target
@@ -134,9 +243,19 @@ pub fn plan_grasp_with(
     let inside = target.support.as_ref().is_some_and(|s| s.inside);
     let shoulder = base_to_world(base, robot.arm.shoulder);
     let mut candidates = Vec::new();
-    if allowed.contains(&Approach::TopDown) {
-        let grasp = [position[0], position[1], position[2] + half[2] + GRASP_GAP];
-        let pre = [grasp[0], grasp[1], grasp[2] + PRE_GRASP];
+    // Across the fingers: horizontal and perpendicular to the shoulder's direction.
+    let toward = normalize2([position[0] - shoulder[0], position[1] - shoulder[1]]);
+    let fits = toward.is_some_and(|u| {
+        hand.fits(2.0 * box_support(target.yaw, [half[0], half[1]], [-u[1], u[0]]))
+    });
+    if allowed.contains(&Approach::TopDown) && fits {
+        let grasp = [
+            position[0],
+            position[1],
+            position[2] + hand.top_down_height(half[2]),
+        ];
+        let above = half[2] - hand.top_down_height(half[2]);
+        let pre = [grasp[0], grasp[1], grasp[2] + hand.pre_grasp(above)];
         let lift = vec![[grasp[0], grasp[1], grasp[2] + LIFT]];
         for pitch in [-FRAC_PI_2, -1.35, -1.2] {
             candidates.push(GraspPlan {
@@ -148,17 +267,17 @@ pub fn plan_grasp_with(
             });
         }
     }
-    let horizontal = allowed.contains(&Approach::Horizontal);
-    if let Some(u) =
-        normalize2([position[0] - shoulder[0], position[1] - shoulder[1]]).filter(|_| horizontal)
-    {
-        let reach = box_support(target.yaw, [half[0], half[1]], u) + GRASP_GAP;
+    let horizontal = allowed.contains(&Approach::Horizontal) && fits;
+    if let Some(u) = toward.filter(|_| horizontal) {
+        let face = box_support(target.yaw, [half[0], half[1]], u);
+        let reach = hand.horizontal_reach(face);
+        let pre_grasp = hand.pre_grasp(face - reach);
         // Low on the object's side, so it still hangs high enough with the arm at rest.
         let bottom = position[2] - half[2];
         let z = (bottom + half[2].min(hang_limit(robot, target, position)).max(0.02))
             .max(support_z + 0.02);
         let grasp = [position[0] - u[0] * reach, position[1] - u[1] * reach, z];
-        let pre = [grasp[0] - u[0] * PRE_GRASP, grasp[1] - u[1] * PRE_GRASP, z];
+        let pre = [grasp[0] - u[0] * pre_grasp, grasp[1] - u[1] * pre_grasp, z];
         let lift = if inside {
             let room = target
                 .support
@@ -229,6 +348,7 @@ impl Pick {
 #[derive(Debug)]
 struct State {
     robot: RobotSpec,
+    hand: Hand,
     target: TargetInfo,
     grid: Option<InflatedGrid>,
     origin: Option<[f64; 2]>,
@@ -256,6 +376,7 @@ impl Skill for Pick {
         accept(request, Action::Pick, "pick")?;
         let state = State {
             robot: request.robot.clone(),
+            hand: Hand::of(request),
             target: request.target.clone(),
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
             origin: None,
@@ -311,7 +432,8 @@ impl State {
                 Turn::fail(format!("{name} is out of reach from here"))
             }
             None => Turn::fail(format!(
-                "{name} is out of reach: no grasp from any base pose within {MAX_SHIFT} m"
+                "{name} is out of reach: no grasp from any base pose within {} m",
+                self.hand.max_shift()
             )),
         }
     }
@@ -324,23 +446,25 @@ impl State {
         origin: [f64; 2],
     ) -> Option<Result<GraspPlan, [f64; 3]>> {
         let pos = obs.target.position;
-        let tiers = approach_tiers(&self.robot, &self.target);
+        let hand = self.hand;
+        let tiers = approach_tiers(&self.robot, &self.target, hand);
         for tier in &tiers {
-            if let Some(plan) = plan_grasp_with(&self.robot, &self.target, pos, obs.base, tier) {
+            if let Some(plan) =
+                plan_grasp_with(&self.robot, &self.target, pos, obs.base, tier, hand)
+            {
                 return Some(Ok(plan));
             }
             if self.moves >= MAX_MOVES {
                 continue;
             }
             let (robot, target) = (&self.robot, &self.target);
-            let pose = choose_pose(
+            let pose = hand.reposition(
                 self.grid.as_ref(),
                 obs.base,
                 origin,
                 xy(pos),
-                MAX_SHIFT,
                 move_clearance(&self.robot),
-                |b| plan_grasp_with(robot, target, pos, b, tier).is_some(),
+                |b| plan_grasp_with(robot, target, pos, b, tier, hand).is_some(),
             );
             if let Some(pose) = pose {
                 return Some(Err(pose));
@@ -360,7 +484,7 @@ impl State {
         });
         if motion.remaining() == 1 && follow {
             let p = obs.target.position;
-            let z = p[2] + self.target.half_extents[2] + GRASP_GAP;
+            let z = p[2] + self.hand.top_down_height(self.target.half_extents[2]);
             motion.retarget_last([p[0], p[1], z]);
         }
         match step_arm(
@@ -403,7 +527,7 @@ impl State {
             Some(_) => Turn::Reply(fail_letting_go(format!(
                 "grasped something other than {name}"
             ))),
-            None if *ticks < 8 => Turn::Reply(SkillCommand::idle()),
+            None if *ticks < self.hand.close_ticks() => Turn::Reply(SkillCommand::idle()),
             None => self.regrasp(obs),
         }
     }

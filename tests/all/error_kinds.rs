@@ -56,7 +56,7 @@ impl Skill for Deliberate {
 /// A request and an observation on the conformance micro-scene.
 fn sample() -> (SkillRequest, SkillObservation) {
     let scene = Arc::new(micro_scene().expect("the micro-scene loads"));
-    let world = World::new(scene, RobotSpec::default(), [3.0, 3.45, 1.5]);
+    let mut world = World::new(scene, RobotSpec::default(), [3.0, 3.45, 1.5]);
     let block = world
         .entities()
         .iter()
@@ -72,6 +72,7 @@ fn sample() -> (SkillRequest, SkillObservation) {
         budget_ticks: 900,
         attempt: 1,
         seed: 1,
+        grasp: homie_plugin_api::GraspModel::Magic,
     };
     (request, world.skill_observation(0, block, None))
 }

@@ -22,3 +22,4 @@ mod symbolic;
 mod transports;
 mod wasm;
 mod wasm_runtime;
+mod world;

@@ -13,7 +13,7 @@ use std::time::Duration;
 
 fn sample() -> (SkillRequest, SkillObservation) {
     let scene = Arc::new(micro_scene().unwrap_or_else(|e| panic!("{e}")));
-    let world = World::new(
+    let mut world = World::new(
         scene,
         RobotSpec::default(),
         [3.0, 3.45, std::f64::consts::FRAC_PI_2],
@@ -33,6 +33,7 @@ fn sample() -> (SkillRequest, SkillObservation) {
         budget_ticks: 900,
         attempt: 1,
         seed: 1,
+        grasp: homie_plugin_api::GraspModel::Magic,
     };
     (request, world.skill_observation(0, block, None))
 }

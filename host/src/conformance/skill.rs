@@ -202,7 +202,7 @@ fn hostile(observation: &SkillObservation) -> Vec<(&'static str, SkillObservatio
 /// A request and an observation of the micro-scene for `action`'s success case.
 fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObservation)> {
     let (case, _) = cases(action)?;
-    let world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
+    let mut world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
     let target = case
         .subtask
         .target
@@ -222,6 +222,7 @@ fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObse
         budget_ticks: 300,
         attempt: 1,
         seed: 3,
+        grasp: homie_plugin_api::GraspModel::Magic,
     };
     Some((request, world.skill_observation(0, target, place)))
 }

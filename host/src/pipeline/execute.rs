@@ -147,13 +147,14 @@ impl Job<'_> {
     fn request(&self, world: &World, attempt: u32) -> SkillRequest {
         SkillRequest {
             action: self.action,
-            target: world.target_info(self.target),
-            place: self.place.map(|p| world.target_info(p)),
+            target: world.told_target_info(self.target, false),
+            place: self.place.map(|p| world.told_target_info(p, true)),
             robot: world.robot().spec.clone(),
             map: world.occupancy_grid(),
             budget_ticks: self.budget(),
             attempt,
             seed: self.seed ^ u64::from(attempt).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+            grasp: world.settings().grasp,
         }
     }
 }
@@ -168,6 +169,7 @@ fn run_attempt(
 ) -> AttemptLog {
     let baseline = Baseline::of(world, job.target);
     let path_before = world.robot().path_length;
+    world.begin_attempt();
     let request = job.request(world, attempt);
     let mut log = AttemptLog {
         attempt,
@@ -190,6 +192,7 @@ fn run_attempt(
     if let Err(panic) = guarded(|| skill.end()) {
         log.reason.get_or_insert(panic);
     }
+    world.end_attempt();
     log.reset_ticks = reset_arm(world, job.limits.reset_ticks);
     if job.action == Action::Put {
         for _ in 0..job.limits.settle_ticks {

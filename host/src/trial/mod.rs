@@ -140,7 +140,13 @@ impl<'a> Trial<'a> {
     ) -> Trial<'a> {
         let task = &spec.task;
         let start = start_pose(spec);
-        let world = World::new(Arc::clone(&task.scene), spec.robot.clone(), start);
+        let world = World::with_settings(
+            Arc::clone(&task.scene),
+            spec.robot.clone(),
+            start,
+            spec.settings.world,
+            spec.seed,
+        );
         let models = skills.models();
         let system = system_prompt(&models);
         let info = guarded(|| planner.info()).unwrap_or_else(|panic| PlannerInfo {

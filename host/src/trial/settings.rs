@@ -5,6 +5,7 @@
 use crate::pipeline::checks::DistanceLimits;
 use crate::pipeline::execute::ExecutionLimits;
 use crate::pipeline::verify::SuccessCriteria;
+use crate::world::WorldSettings;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the loop.
@@ -27,6 +28,9 @@ pub struct TrialSettings {
     /// Which pictures the trial renders.
     #[serde(default)]
     pub images: ImageSettings,
+    /// The execution setting: grasp model and noise.
+    #[serde(default)]
+    pub world: WorldSettings,
 }
 
 /// Which pictures a trial renders.
@@ -65,6 +69,7 @@ impl Default for TrialSettings {
             execution: ExecutionLimits::default(),
             criteria: SuccessCriteria::default(),
             images: ImageSettings::default(),
+            world: WorldSettings::default(),
         }
     }
 }

@@ -1,14 +1,17 @@
 //! Building a rapier world from a validated scene.
 
+use super::fingers::Fingers;
 use super::geometry::{vec3, yaw_pose};
 use super::groups::{
     FLOOR_GROUPS, LINK_GROUPS, NO_ENTITY, OBJECT_GROUPS, ROBOT_GROUPS, STATIC_GROUPS,
 };
+use super::noise::Noise;
 use super::robot::RobotState;
+use super::settings::WorldSettings;
 use super::step::{PHYSICS_DT, StepStats};
 use super::{Entity, EntityId, Link, World, grid};
 use crate::scene::{Affordances, Furniture, LocalBox, ObjectShape, Scene, SceneObject};
-use homie_plugin_api::{JointKind, RobotSpec, TargetKind};
+use homie_plugin_api::{GraspModel, JointKind, RobotSpec, TargetKind};
 use rapier3d::control::KinematicCharacterController;
 use rapier3d::prelude::*;
 use std::sync::Arc;
@@ -20,7 +23,13 @@ const FRICTION: f32 = 0.9;
 /// Damping of door hinges and drawer slides (resists motion so links stay where they are left).
 const JOINT_DAMPING: f32 = 4.0;
 
-pub(super) fn build(scene: Arc<Scene>, spec: RobotSpec, start: [f64; 3]) -> World {
+pub(super) fn build(
+    scene: Arc<Scene>,
+    spec: RobotSpec,
+    start: [f64; 3],
+    settings: WorldSettings,
+    seed: u64,
+) -> World {
     let mut physics = PhysicsWorld::new();
     physics.gravity = Vector::new(0.0, 0.0, -9.81);
     physics.integration_parameters.dt = PHYSICS_DT as f32;
@@ -69,6 +78,8 @@ pub(super) fn build(scene: Arc<Scene>, spec: RobotSpec, start: [f64; 3]) -> Worl
     }
 
     let robot = RobotState::spawn(&mut physics, spec, start);
+    let fingers = (settings.grasp == GraspModel::Physical)
+        .then(|| Fingers::spawn(&mut physics, robot.spec.gripper, robot.hand_pose()));
     let static_grid = grid::static_grid(&scene, robot.spec.base_height + grid::HEIGHT_MARGIN);
     let mut world = World {
         scene,
@@ -81,6 +92,9 @@ pub(super) fn build(scene: Arc<Scene>, spec: RobotSpec, start: [f64; 3]) -> Worl
         },
         static_grid,
         stats: StepStats::default(),
+        noise: Noise::new(settings.noise, seed, start),
+        settings,
+        fingers,
     };
     for _ in 0..SETTLE_STEPS {
         world.physics.step();

@@ -14,6 +14,8 @@ pub const OBJECT: Group = Group::GROUP_4;
 pub const ROBOT: Group = Group::GROUP_5;
 /// The object in the gripper (ignores the robot, as in Habitat's magic grasp).
 pub const HELD: Group = Group::GROUP_6;
+/// The finger pads of the physical grasp.
+pub const FINGER: Group = Group::GROUP_7;
 
 const fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
@@ -30,9 +32,14 @@ pub const OBJECT_GROUPS: InteractionGroups = groups(OBJECT, Group::ALL);
 /// The base touches objects and links through contacts; the character controller keeps it out
 /// of static geometry.
 pub const ROBOT_GROUPS: InteractionGroups = groups(ROBOT, OBJECT.union(LINK));
-/// A held object touches the scene but not the robot.
-pub const HELD_GROUPS: InteractionGroups =
-    groups(HELD, STATIC.union(FLOOR).union(LINK).union(OBJECT));
+/// A held object touches the scene and the finger pads, not the robot's base.
+pub const HELD_GROUPS: InteractionGroups = groups(
+    HELD,
+    STATIC.union(FLOOR).union(LINK).union(OBJECT).union(FINGER),
+);
+/// Finger pads touch objects only (held or not): they pass through furniture, so a grasp never
+/// jams against the scene.
+pub const FINGER_GROUPS: InteractionGroups = groups(FINGER, OBJECT.union(HELD));
 
 /// What the base's sliding controller treats as obstacles.
 pub const BASE_OBSTACLES: InteractionGroups = groups(ROBOT, STATIC.union(LINK).union(OBJECT));

@@ -5,15 +5,19 @@
 //! physics, and everything they and the planner observe is read back through the query methods.
 
 mod build;
+mod fingers;
 pub mod geometry;
 pub mod grid;
 pub mod groups;
+mod noise;
 mod query;
 mod robot;
 pub mod scenery;
+pub mod settings;
 mod step;
 
 pub use robot::{CommandReport, RobotState};
+pub use settings::{NoiseSettings, Profile, WorldSettings};
 pub use step::StepStats;
 
 use crate::scene::{Affordances, JointDef, LocalBox, Scene, SurfaceDef};
@@ -70,13 +74,45 @@ pub struct World {
     controller: KinematicCharacterController,
     static_grid: OccupancyGrid,
     stats: StepStats,
+    settings: WorldSettings,
+    noise: noise::Noise,
+    /// The hand and fingers of the physical grasp (none with the magic grasp).
+    fingers: Option<fingers::Fingers>,
 }
 
 impl World {
-    /// Builds the world for a scene with the robot at `start` (`[x, y, yaw]`), then lets the
-    /// objects settle.
+    /// Builds the world for a scene with the robot at `start` (`[x, y, yaw]`) in EMMOE's setting
+    /// (no noise, the magic grasp), then lets the objects settle.
     pub fn new(scene: Arc<Scene>, robot: RobotSpec, start: [f64; 3]) -> World {
-        build::build(scene, robot, start)
+        World::with_settings(scene, robot, start, WorldSettings::default(), 0)
+    }
+
+    /// Builds the world in the execution setting `settings`, its noise drawn from `seed`.
+    pub fn with_settings(
+        scene: Arc<Scene>,
+        robot: RobotSpec,
+        start: [f64; 3],
+        settings: WorldSettings,
+        seed: u64,
+    ) -> World {
+        build::build(scene, robot, start, settings, seed)
+    }
+
+    /// Ends a skill's attempt: the host's own motions (the arm's return to rest) are exact.
+    pub fn end_attempt(&mut self) {
+        self.noise.end_attempt();
+    }
+
+    /// The execution setting.
+    pub fn settings(&self) -> &WorldSettings {
+        &self.settings
+    }
+
+    /// Starts a skill's attempt: draws its noise (joint errors, target errors, heading bias) and
+    /// anchors the odometry at the true pose.
+    pub fn begin_attempt(&mut self) {
+        let revolute = std::array::from_fn(|k| k != 0);
+        self.noise.begin_attempt(self.robot.pose, revolute);
     }
 
     /// The scene this world was built from.
@@ -104,9 +140,13 @@ impl World {
         self.stats
     }
 
-    /// The object held by the magic grasp.
+    /// The object held: fixed by the magic grasp, or touched by both fingers of the physical
+    /// one.
     pub fn held(&self) -> Option<EntityId> {
-        self.robot.hold.as_ref().map(|h| h.entity)
+        match &self.fingers {
+            Some(fingers) => fingers.held,
+            None => self.robot.hold.as_ref().map(|h| h.entity),
+        }
     }
 
     /// The current position of an entity's joint, for openable furniture.

@@ -345,28 +345,65 @@ impl World {
         }
     }
 
-    /// The observation a skill receives at control tick `tick`.
+    /// What a skill is told about its target (`place: false`) or the place of a Put at the
+    /// start of an attempt: [`World::target_info`] moved by this attempt's target pose noise.
+    pub fn told_target_info(&self, id: EntityId, place: bool) -> TargetInfo {
+        let mut info = self.target_info(id);
+        self.target_offset(place).apply_info(&mut info);
+        info
+    }
+
+    fn target_offset(&self, place: bool) -> super::noise::TargetOffset {
+        if place {
+            self.noise.place
+        } else {
+            self.noise.target
+        }
+    }
+
+    /// The observation a skill receives at control tick `tick`, through the robot's sensors:
+    /// the base pose from odometry, the target's state with this attempt's pose error, the lidar
+    /// with its range noise and drop-outs.
     pub fn skill_observation(
-        &self,
+        &mut self,
         tick: u32,
         target: EntityId,
         place: Option<EntityId>,
     ) -> SkillObservation {
         let arm: [f64; ARM_DOF] = self.robot.arm;
+        let (base, grasp_point) = if self.noise.odometry_drifts() {
+            let odometry = self.noise.odometry();
+            let grasp = self.robot.spec.arm.forward(&arm);
+            (
+                odometry,
+                homie_plugin_api::kinematics::base_to_world(odometry, grasp),
+            )
+        } else {
+            (self.robot.pose, self.robot.grasp_point())
+        };
+        let mut target_state = self.target_state(target);
+        self.noise.target.apply_state(&mut target_state);
+        let place = place.map(|p| {
+            let mut state = self.target_state(p);
+            self.noise.place.apply_state(&mut state);
+            state
+        });
+        let mut lidar = self.lidar();
+        self.noise.corrupt_scan(&mut lidar);
         SkillObservation {
             tick,
-            base: self.robot.pose,
+            base,
             base_velocity: self.robot.velocity,
             arm,
-            grasp_point: self.robot.grasp_point(),
+            grasp_point,
             gripper: GripperState {
                 closed: self.robot.gripper_closed,
                 holding: self.held().map(|h| h.0),
                 handle: self.robot.handle.map(|h| h.0),
             },
-            target: self.target_state(target),
-            place: place.map(|p| self.target_state(p)),
-            lidar: self.lidar(),
+            target: target_state,
+            place,
+            lidar,
         }
     }
 }

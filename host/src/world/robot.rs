@@ -147,15 +147,19 @@ impl RobotState {
         report
     }
 
-    /// Moves the arm joints over `dt` according to the current arm command.
-    pub(crate) fn integrate_arm(&mut self, dt: f64) {
+    /// Moves the arm joints over `dt` according to the current arm command; a position target
+    /// is missed by each joint's tracking error `offsets`.
+    pub(crate) fn integrate_arm(&mut self, dt: f64, offsets: &[f64; ARM_DOF]) {
         let limits = self.spec.arm.limits;
         for k in 0..ARM_DOF {
             let step = limits[k].max_velocity * dt;
             let next = match self.arm_command {
                 ArmCommand::Hold => self.arm[k],
                 ArmCommand::Velocity(v) => self.arm[k] + v[k] * dt,
-                ArmCommand::Position(q) => self.arm[k] + (q[k] - self.arm[k]).clamp(-step, step),
+                ArmCommand::Position(q) => {
+                    let target = (q[k] + offsets[k]).clamp(limits[k].lower, limits[k].upper);
+                    self.arm[k] + (target - self.arm[k]).clamp(-step, step)
+                }
             };
             self.arm[k] = next.clamp(limits[k].lower, limits[k].upper);
         }
@@ -184,6 +188,16 @@ impl RobotState {
         Pose::from_parts(
             vec3(self.grasp_point()),
             yaw_rotation(self.pose[2] + self.arm[1]),
+        )
+    }
+
+    /// Pose of the physical grasp's hand: at the grasp point, turned with the base and the
+    /// shoulder yaw, pitched with the arm's total pitch.
+    pub(crate) fn hand_pose(&self) -> Pose {
+        let pitch = self.arm[2] + self.arm[3] + self.arm[4];
+        Pose::from_parts(
+            vec3(self.grasp_point()),
+            super::fingers::hand_rotation(self.pose[2] + self.arm[1], pitch),
         )
     }
 

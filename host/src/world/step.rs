@@ -1,6 +1,8 @@
 //! Stepping: one control tick = [`SUBSTEPS`] physics steps, with the base moved by a sliding
-//! character controller, the arm integrated, and the magic grasp enforced.
+//! character controller, the arm integrated, and the grasp enforced (the magic grasp's radius)
+//! or observed (which object the physical grasp's fingers pinch).
 
+use super::fingers::Fingers;
 use super::geometry::{arr3, vec3, yaw_pose};
 use super::groups::{ARM_BLOCKERS, BASE_OBSTACLES, HELD_GROUPS, OBJECT_GROUPS, SIGHT_BLOCKERS};
 use super::robot::{CommandReport, Hold};
@@ -34,6 +36,7 @@ impl World {
     /// Applies one control tick's command and advances physics by one control period.
     pub fn control_step(&mut self, command: &SkillCommand) -> CommandReport {
         let report = self.robot.accept(command);
+        self.robot.base_command = self.noise.actuate(self.robot.base_command);
         match command.gripper {
             GripperCommand::Keep => {}
             GripperCommand::Open => self.release(),
@@ -48,17 +51,21 @@ impl World {
         let heading = start[2].cos() * dx + start[2].sin() * dy;
         let turned = super::geometry::wrap_angle(self.robot.pose[2] - start[2]);
         self.robot.velocity = [heading / period, turned / period];
+        self.noise.update_odometry(self.robot.pose);
         self.stats.control_ticks += 1;
         report
     }
 
     fn substep(&mut self) {
         let dt = PHYSICS_DT;
-        self.robot.integrate_arm(dt);
+        self.robot.integrate_arm(dt, &self.noise.arm_offsets);
         self.move_base(dt);
         let gripper = self.robot.gripper_pose();
         if let Some(body) = self.physics.bodies.get_mut(self.robot.gripper_body) {
             body.set_next_kinematic_position(gripper);
+        }
+        if let Some(fingers) = &mut self.fingers {
+            fingers.drive(&mut self.physics, self.robot.hand_pose(), dt);
         }
         self.pull_handle();
         let started = Instant::now();
@@ -66,6 +73,27 @@ impl World {
         self.stats.physics_nanos += started.elapsed().as_nanos() as u64;
         self.stats.physics_steps += 1;
         self.enforce_grasp_limits();
+        self.update_pinch();
+    }
+
+    /// The physical grasp: the object both pads touch while the fingers close is held (and,
+    /// like the magic grasp's, stops touching the robot's base); anything else is not.
+    fn update_pinch(&mut self) {
+        let Some(before) = self.fingers.as_ref().map(|f| f.held) else {
+            return;
+        };
+        let now = Fingers::pinched(self).filter(|_| self.robot.gripper_closed);
+        if now == before {
+            return;
+        }
+        for (id, groups) in [(before, OBJECT_GROUPS), (now, HELD_GROUPS)] {
+            if let Some(body) = id.and_then(|id| self.entity(id).body) {
+                self.set_object_groups(body, groups);
+            }
+        }
+        if let Some(fingers) = &mut self.fingers {
+            fingers.held = now;
+        }
     }
 
     /// Moves the base through the sliding character controller: it never enters obstacles.
@@ -165,8 +193,9 @@ impl World {
         }
     }
 
-    /// Closes the gripper: grasps the nearest graspable object within the grasp radius, else the
-    /// nearest handle within it, else closes on nothing.
+    /// Closes the gripper: grasps the nearest graspable object within the grasp radius (magic
+    /// grasp) or lets the fingers close on it (physical grasp), else the nearest handle within
+    /// it, else closes on nothing.
     fn close_gripper(&mut self) {
         if self.robot.gripper_closed {
             return;
@@ -174,21 +203,37 @@ impl World {
         self.robot.gripper_closed = true;
         let grasp = self.robot.grasp_point();
         let radius = self.robot.spec.grasp_radius;
+        let object = self.graspable_near(grasp, radius);
+        if let Some(fingers) = &mut self.fingers {
+            // Objects are held by the fingers' friction alone.
+            fingers.set_closing(true);
+        } else if let Some(id) = object {
+            self.attach(id);
+        }
+        if object.is_none() {
+            self.grasp_handle(grasp, radius);
+        }
+    }
+
+    /// The graspable object nearest to the grasp point within `radius` of its surface, reached
+    /// with nothing in between.
+    fn graspable_near(&self, grasp: [f64; 3], radius: f64) -> Option<EntityId> {
         // An arm that reaches through a door or drawer front grasps nothing behind it.
         let arm_clear = !self.arm_blocked_by_link(None);
-        let object = self
-            .entities
+        self.entities
             .iter()
             .filter(|_| arm_clear)
             .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
             .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
             .filter(|(_, d)| *d <= radius)
             .filter(|(id, _)| self.in_reach_of_gripper(*id, grasp))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((id, _)) = object {
-            self.attach(id);
-            return;
-        }
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(id, _)| id)
+    }
+
+    /// Grasps the nearest handle within `radius` of the grasp point that the arm reaches
+    /// without passing through another door or drawer.
+    fn grasp_handle(&mut self, grasp: [f64; 3], radius: f64) {
         let handle = self
             .entities
             .iter()
@@ -282,6 +327,9 @@ impl World {
     /// Opens the gripper, releasing whatever it holds.
     fn release(&mut self) {
         self.robot.gripper_closed = false;
+        if let Some(fingers) = &mut self.fingers {
+            fingers.set_closing(false);
+        }
         self.release_object();
         self.release_handle();
     }

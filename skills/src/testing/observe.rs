@@ -145,6 +145,7 @@ impl Sim {
             budget_ticks,
             attempt: 1,
             seed: 7,
+            grasp: homie_plugin_api::GraspModel::Magic,
         })
     }
 

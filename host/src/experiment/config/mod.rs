@@ -6,6 +6,7 @@
 
 mod llm;
 mod raw;
+mod world;
 
 use crate::plugins::PluginSpec;
 use crate::plugins::entry;
@@ -45,7 +46,7 @@ pub fn load(path: &Path) -> Result<Config, SourceError> {
 /// Validates a configuration's text; `path` is where it lives (relative paths in it resolve
 /// against its directory).
 pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> {
-    let file: ConfigFile = source.parse()?;
+    let mut file: ConfigFile = source.parse()?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     let base_dir = if base.as_os_str().is_empty() {
         Path::new(".")
@@ -59,7 +60,8 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
             "must be at least 1",
         ));
     }
-    let settings = trial_settings(source, &file)?;
+    let mut settings = trial_settings(source, &file)?;
+    settings.world = world::resolve(source, &mut file.world)?;
     let mut plugins = BTreeMap::new();
     for (name, entry) in &file.plugins {
         let field = format!("plugins.{name}");
@@ -269,6 +271,13 @@ impl Config {
         self
     }
 
+    /// This configuration in execution setting `profile`, every `[world]` field the profile's.
+    pub fn with_profile(mut self, profile: crate::world::Profile) -> Config {
+        self.settings.world = profile.settings();
+        world::write_back(&mut self.file.world, profile, &self.settings.world);
+        self
+    }
+
     /// This configuration running `workers` trials at once (0: decided by the experiment).
     pub fn with_workers(mut self, workers: u32) -> Config {
         self.file.experiment.workers = workers;
@@ -403,6 +412,73 @@ mod tests {
         let err = load(&write(dir.path(), &text)).expect_err("unknown field");
         assert_eq!(err.line, 11, "{err}");
         assert!(err.message.contains("modle"), "{err}");
+    }
+
+    #[test]
+    fn the_world_takes_its_profile_then_each_field_written() {
+        use crate::world::{NoiseSettings, Profile};
+        use homie_plugin_api::GraspModel;
+        let dir = tempfile::tempdir().expect("tempdir");
+        let config = load(&write(dir.path(), MINIMAL)).expect("minimal config");
+        assert_eq!(config.settings().world, Profile::Emmoe.settings());
+        assert!(
+            config
+                .resolved_toml()
+                .expect("encodes")
+                .contains("profile = \"emmoe\"")
+        );
+
+        let text = format!("{MINIMAL}\n[world]\nprofile = \"realistic\"\n");
+        let config = load(&write(dir.path(), &text)).expect("realistic");
+        assert_eq!(config.settings().world, Profile::Realistic.settings());
+
+        let text = format!(
+            "{MINIMAL}\n[world]\nprofile = \"realistic\"\ngrasp = \"magic\"\n\n\
+             [world.noise]\nlidar_dropout = 0.5\n"
+        );
+        let config = load(&write(dir.path(), &text)).expect("overridden");
+        let world = config.settings().world;
+        assert_eq!(world.grasp, GraspModel::Magic);
+        assert_eq!(world.noise.lidar_dropout, 0.5);
+        assert_eq!(
+            world.noise.lidar_range,
+            NoiseSettings::REALISTIC.lidar_range
+        );
+        // The resolved copy reads back as the same setting.
+        let copy = write(dir.path(), &config.resolved_toml().expect("encodes"));
+        assert_eq!(load(&copy).expect("resolved copy").settings().world, world);
+    }
+
+    #[test]
+    fn bad_world_settings_name_their_line_and_field() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        for (section, line, field) in [
+            ("[world]\nprofile = \"hard\"\n", 9, "world.profile"),
+            ("[world]\ngrasp = \"sticky\"\n", 9, "world.grasp"),
+            (
+                "[world.noise]\nlidar_range = -0.1\n",
+                9,
+                "world.noise.lidar_range",
+            ),
+            (
+                "[world.noise]\ntarget_yaw = 0.0\nlidar_dropout = 1.0\n",
+                10,
+                "world.noise.lidar_dropout",
+            ),
+            (
+                "[world.noise]\narm_tracking = nan\n",
+                9,
+                "world.noise.arm_tracking",
+            ),
+        ] {
+            let text = format!("{MINIMAL}\n{section}");
+            let err = load(&write(dir.path(), &text)).expect_err(section);
+            assert_eq!((err.line, err.field.as_str()), (line, field), "{err}");
+        }
+        let text = format!("{MINIMAL}\n[world.noise]\nlidar_rnage = 0.1\n");
+        let err = load(&write(dir.path(), &text)).expect_err("typo");
+        assert_eq!(err.line, 9, "{err}");
+        assert!(err.message.contains("lidar_rnage"), "{err}");
     }
 
     #[test]

@@ -33,6 +33,9 @@ pub(crate) struct ConfigFile {
     /// `[images]`: the pictures each trial renders.
     #[serde(default)]
     pub(crate) images: ImagesSection,
+    /// `[world]`: the execution setting (grasp model, noise).
+    #[serde(default)]
+    pub(crate) world: WorldSection,
     /// `[llm]`: the endpoint and sampling settings of the `llm` planner.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub(crate) llm: Option<LlmSettings>,
@@ -205,5 +208,64 @@ impl Default for ImagesSection {
             size: unwritten(images.size),
             top_down: images.top_down,
         }
+    }
+}
+
+/// `[world]`: the execution setting. Every field left out takes the profile's value; after
+/// validation the section is rewritten with every value filled in (the resolved copy shows
+/// them all).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct WorldSection {
+    /// `emmoe` (default) or `realistic`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) profile: Option<Spanned<String>>,
+    /// `magic` or `physical`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) grasp: Option<Spanned<String>>,
+    /// `[world.noise]`.
+    pub(crate) noise: NoiseSection,
+}
+
+/// `[world.noise]`: the noise models' standard deviations (see
+/// [`NoiseSettings`](crate::world::NoiseSettings)).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub(crate) struct NoiseSection {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) base_velocity_scale: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) base_heading_drift: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) odometry_translation: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) odometry_rotation: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) arm_tracking: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) lidar_range: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) lidar_dropout: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) target_position: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) target_yaw: Option<Spanned<f64>>,
+}
+
+impl NoiseSection {
+    /// Every field, by its name in [`NoiseSettings::fields`](crate::world::NoiseSettings::fields)
+    /// order.
+    pub(crate) fn fields_mut(&mut self) -> [&mut Option<Spanned<f64>>; 9] {
+        [
+            &mut self.base_velocity_scale,
+            &mut self.base_heading_drift,
+            &mut self.odometry_translation,
+            &mut self.odometry_rotation,
+            &mut self.arm_tracking,
+            &mut self.lidar_range,
+            &mut self.lidar_dropout,
+            &mut self.target_position,
+            &mut self.target_yaw,
+        ]
     }
 }

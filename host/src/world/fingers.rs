@@ -1,0 +1,269 @@
+//! The physical grasp: a kinematic hand at the grasp point, turned with the base, the shoulder
+//! yaw and the arm's total pitch, carrying two finger pads on prismatic joints whose motors
+//! squeeze with a bounded force. An object is held while both pads touch it; friction alone
+//! carries it, so a poor grasp or a fast motion lets it slip or drop.
+
+use super::groups::{FINGER_GROUPS, NO_ENTITY};
+use super::{EntityId, World};
+use homie_plugin_api::GripperSpec;
+use rapier3d::prelude::*;
+
+/// Half the thickness of a pad, m.
+const PAD_HALF_THICKNESS: f32 = 0.006;
+/// Mass of a pad, kg.
+const PAD_MASS: f32 = 0.05;
+/// Friction of a pad (rubber on the scene's surfaces).
+const PAD_FRICTION: f32 = 1.2;
+/// Stiffness of a finger's position motor, N/m: a 1 cm squeeze already reaches 50 N.
+const MOTOR_STIFFNESS: f32 = 5000.0;
+/// Damping of a finger's position motor, N·s/m.
+const MOTOR_DAMPING: f32 = 60.0;
+
+/// The hand and its two fingers.
+#[derive(Debug, Clone)]
+pub(crate) struct Fingers {
+    spec: GripperSpec,
+    hand: RigidBodyHandle,
+    pads: [ColliderHandle; 2],
+    joints: [ImpulseJointHandle; 2],
+    /// The motors' current target (the pad centre's offset from the hand's axis), m; it moves
+    /// towards the open or closed position at the finger speed.
+    target: f64,
+    /// Whether the fingers are closing.
+    closing: bool,
+    /// The object both pads touch.
+    pub(crate) held: Option<EntityId>,
+}
+
+/// The pad centre's offset when the fingers are fully open and fully closed, m.
+fn travel(spec: &GripperSpec) -> (f64, f64) {
+    let half = f64::from(PAD_HALF_THICKNESS);
+    (spec.max_opening / 2.0 + half, half)
+}
+
+/// The hand's rotation: yaw about z, then the pitch that raises the pointing (x) axis.
+pub(crate) fn hand_rotation(yaw: f64, pitch: f64) -> Rotation {
+    Rotation::from_rotation_z(yaw as f32) * Rotation::from_rotation_y(-pitch as f32)
+}
+
+impl Fingers {
+    /// A hand at `pose` with its fingers open.
+    pub(crate) fn spawn(physics: &mut PhysicsWorld, spec: GripperSpec, pose: Pose) -> Fingers {
+        let hand = physics.insert_body(RigidBodyBuilder::kinematic_position_based().pose(pose));
+        let (open, _) = travel(&spec);
+        let half = [
+            (spec.pad_length / 2.0) as f32,
+            PAD_HALF_THICKNESS,
+            (spec.pad_height / 2.0) as f32,
+        ];
+        let mut pads = Vec::new();
+        let mut joints = Vec::new();
+        for side in [1.0f32, -1.0] {
+            let axis = Vector::new(0.0, side, 0.0);
+            let offset = Pose::from_translation(axis * open as f32);
+            let pad = physics.insert_body(
+                RigidBodyBuilder::dynamic()
+                    .pose(pose * offset)
+                    .ccd_enabled(true)
+                    .gravity_scale(0.0),
+            );
+            pads.push(
+                physics.insert_collider(
+                    ColliderBuilder::cuboid(half[0], half[1], half[2])
+                        .mass(PAD_MASS)
+                        .friction(PAD_FRICTION)
+                        .friction_combine_rule(CoefficientCombineRule::Max)
+                        .collision_groups(FINGER_GROUPS)
+                        .user_data(NO_ENTITY),
+                    Some(pad),
+                ),
+            );
+            let joint = PrismaticJointBuilder::new(axis)
+                .limits([0.0, open as f32 + 0.01])
+                .motor_model(MotorModel::ForceBased)
+                .motor_position(open as f32, MOTOR_STIFFNESS, MOTOR_DAMPING)
+                .motor_max_force(spec.max_force as f32)
+                .contacts_enabled(false);
+            joints.push(physics.insert_impulse_joint(hand, pad, joint));
+        }
+        Fingers {
+            spec,
+            hand,
+            pads: [pads[0], pads[1]],
+            joints: [joints[0], joints[1]],
+            target: open,
+            closing: false,
+            held: None,
+        }
+    }
+
+    /// Starts closing (`true`) or opening the fingers.
+    pub(crate) fn set_closing(&mut self, closing: bool) {
+        self.closing = closing;
+    }
+
+    /// Moves the hand to `pose` for the coming physics step and the motors' target one step
+    /// further towards open or closed.
+    pub(crate) fn drive(&mut self, physics: &mut PhysicsWorld, pose: Pose, dt: f64) {
+        if let Some(body) = physics.bodies.get_mut(self.hand) {
+            body.set_next_kinematic_position(pose);
+        }
+        let (open, closed) = travel(&self.spec);
+        let goal = if self.closing { closed } else { open };
+        let step = self.spec.speed * dt;
+        self.target += (goal - self.target).clamp(-step, step);
+        for joint in self.joints {
+            if let Some(joint) = physics.impulse_joints.get_mut(joint, true) {
+                joint.data.set_motor_position(
+                    JointAxis::LinX,
+                    self.target as f32,
+                    MOTOR_STIFFNESS,
+                    MOTOR_DAMPING,
+                );
+            }
+        }
+    }
+
+    /// The objects one pad touches now.
+    fn touching(world: &World, pad: ColliderHandle) -> Vec<EntityId> {
+        let physics = &world.physics;
+        physics
+            .narrow_phase
+            .contact_pairs_with(pad)
+            .filter(|pair| pair.has_any_active_contact())
+            .filter_map(|pair| {
+                let other = if pair.collider1 == pad {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let tag = physics.colliders.get(other)?.user_data;
+                (tag != NO_ENTITY).then_some(EntityId(tag as u32))
+            })
+            .collect()
+    }
+
+    /// The graspable object both pads of `world`'s fingers touch, if any.
+    pub(crate) fn pinched(world: &World) -> Option<EntityId> {
+        let fingers = world.fingers.as_ref()?;
+        let first = Fingers::touching(world, fingers.pads[0]);
+        let second = Fingers::touching(world, fingers.pads[1]);
+        first.into_iter().find(|id| {
+            second.contains(id)
+                && world.entities.get(id.0 as usize).is_some_and(|e| {
+                    e.kind == homie_plugin_api::TargetKind::Object && e.affordances.graspable
+                })
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::tests::apartment;
+    use super::super::{EntityId, World, WorldSettings};
+    use homie_plugin_api::kinematics::world_to_base;
+    use homie_plugin_api::{ArmCommand, GraspModel, GripperCommand, RobotSpec, SkillCommand};
+
+    /// Standing south of the kitchen counter's apple, facing it, with the physical grasp.
+    fn at_the_counter() -> (World, EntityId) {
+        let settings = WorldSettings {
+            grasp: GraspModel::Physical,
+            ..WorldSettings::default()
+        };
+        let start = [1.1, 1.2, -std::f64::consts::FRAC_PI_2];
+        let world = World::with_settings(apartment(), RobotSpec::default(), start, settings, 1);
+        let apple = world
+            .entities()
+            .iter()
+            .find(|e| e.name == "apple")
+            .expect("the apartment has an apple")
+            .id;
+        (world, apple)
+    }
+
+    fn command(arm: ArmCommand, gripper: GripperCommand) -> SkillCommand {
+        SkillCommand {
+            arm,
+            gripper,
+            ..SkillCommand::idle()
+        }
+    }
+
+    /// Moves the arm in joint space to put the grasp point at `goal`, the hand horizontal.
+    fn swing_to(world: &mut World, goal: [f64; 3]) {
+        let arm = world.robot().spec.arm.clone();
+        let local = world_to_base(world.robot().pose, goal);
+        let q = homie_skills::ik::solve(&arm, local, 0.0, None).expect("reachable");
+        for _ in 0..90 {
+            world.control_step(&command(ArmCommand::Position(q), GripperCommand::Keep));
+        }
+    }
+
+    /// Moves the grasp point in a straight line to `goal` over `ticks`, the hand horizontal.
+    fn move_to(world: &mut World, goal: [f64; 3], ticks: u32) {
+        let arm = world.robot().spec.arm.clone();
+        let start = world.robot().grasp_point();
+        let mut q = world.robot().arm;
+        for k in 1..=ticks + 30 {
+            let t = (f64::from(k) / f64::from(ticks)).min(1.0);
+            let p = std::array::from_fn(|i| start[i] + (goal[i] - start[i]) * t);
+            let local = world_to_base(world.robot().pose, p);
+            q = homie_skills::ik::solve_near(&arm, local, 0.0, q[0], &q).expect("reachable");
+            world.control_step(&command(ArmCommand::Position(q), GripperCommand::Keep));
+        }
+    }
+
+    fn wait(world: &mut World, gripper: GripperCommand, ticks: u32) {
+        world.control_step(&command(ArmCommand::Hold, gripper));
+        for _ in 1..ticks {
+            world.control_step(&SkillCommand::idle());
+        }
+    }
+
+    #[test]
+    fn two_fingers_hold_an_object_by_friction_and_let_it_fall_when_they_open() {
+        let (mut world, apple) = at_the_counter();
+        let center = world.entity_box(apple).center;
+        swing_to(&mut world, [center[0], center[1] + 0.15, center[2]]);
+        move_to(&mut world, center, 40);
+        assert_eq!(world.held(), None, "open fingers hold nothing");
+        wait(&mut world, GripperCommand::Close, 30);
+        assert_eq!(world.held(), Some(apple));
+        move_to(
+            &mut world,
+            [center[0], center[1] + 0.1, center[2] + 0.2],
+            60,
+        );
+        assert_eq!(world.held(), Some(apple));
+        let lifted = world.entity_box(apple).center;
+        assert!(lifted[2] > center[2] + 0.15, "{lifted:?} from {center:?}");
+        assert!(world.support_of(apple).is_none());
+        wait(&mut world, GripperCommand::Open, 90);
+        assert_eq!(world.held(), None);
+        let fallen = world.entity_box(apple).center;
+        assert!(fallen[2] < center[2] + 0.02, "{fallen:?}");
+    }
+
+    #[test]
+    fn one_finger_touching_an_object_does_not_lift_it() {
+        let (mut world, apple) = at_the_counter();
+        let center = world.entity_box(apple).center;
+        // Closed fingers beside the apple, then pressed sideways against it with one pad's back.
+        swing_to(&mut world, [center[0] - 0.2, center[1] + 0.15, center[2]]);
+        wait(&mut world, GripperCommand::Close, 30);
+        move_to(&mut world, [center[0] - 0.2, center[1], center[2]], 30);
+        move_to(&mut world, [center[0] - 0.045, center[1], center[2]], 40);
+        assert_eq!(world.held(), None, "one finger touches, none pinches");
+        move_to(
+            &mut world,
+            [center[0] - 0.045, center[1], center[2] + 0.2],
+            40,
+        );
+        assert_eq!(world.held(), None);
+        let after = world.entity_box(apple).center;
+        assert!(
+            after[2] < center[2] + 0.02,
+            "lifted by one finger: {after:?}"
+        );
+    }
+}
