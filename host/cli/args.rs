@@ -1,6 +1,6 @@
 //! The command line's arguments (clap).
 
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 /// homie: an EMMOE-style benchmark host for embodied mobile manipulation.
@@ -102,6 +102,12 @@ pub(crate) enum Command {
         #[command(subcommand)]
         command: EmmoeCommand,
     },
+    /// Benchmark skills apart from the planner loop.
+    Skills {
+        /// What to do.
+        #[command(subcommand)]
+        command: SkillsCommand,
+    },
     /// Inspect plugins.
     Plugins {
         /// What to do with them.
@@ -145,6 +151,43 @@ pub(crate) enum EmmoeCommand {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// `homie skills …`.
+#[derive(Debug, Subcommand)]
+pub(crate) enum SkillsCommand {
+    /// Run each bound skill on a generated, versioned episode set per action drawn from the
+    /// configuration's scenes, under its `[world]` setting and limits, and report success rates
+    /// with 95 % Wilson intervals, SPL, time to success, collisions, limit violations and drops,
+    /// per action, stratum and scene. Journals go to the run directory.
+    Bench(BenchArgs),
+}
+
+/// The arguments of `homie skills bench`.
+#[derive(Debug, Args)]
+pub(crate) struct BenchArgs {
+    /// The configuration whose skills, scenes, setting and seed to use.
+    #[arg(default_value = "config.toml")]
+    pub config: PathBuf,
+    /// Episodes per action.
+    #[arg(long, default_value_t = homie::skillbench::DEFAULT_EPISODES,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(homie::skillbench::MAX_EPISODES)))]
+    pub episodes: u32,
+    /// Only these actions (`go_to`, `pick`, `put`, `open`, `close`; repeatable; default all).
+    #[arg(long = "action")]
+    pub actions: Vec<String>,
+    /// The execution profile instead of the configuration's (`emmoe`, `realistic`).
+    #[arg(long)]
+    pub profile: Option<String>,
+    /// Run directory (default: `<experiment.output>/<experiment.name>-skills`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the report as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+    /// Do not draw a progress bar.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// `homie plugins …`.

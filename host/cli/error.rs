@@ -32,7 +32,8 @@ impl From<ExperimentError> for CliError {
         match error {
             ExperimentError::Source(_)
             | ExperimentError::Plugin(_)
-            | ExperimentError::NoTasks(_) => CliError::Input(error.to_string()),
+            | ExperimentError::NoTasks(_)
+            | ExperimentError::Options(_) => CliError::Input(error.to_string()),
             ExperimentError::RunDir(_)
             | ExperimentError::Cache { .. }
             | ExperimentError::Worker(_) => CliError::Run(error.to_string()),

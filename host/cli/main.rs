@@ -10,8 +10,9 @@ mod error;
 mod experiment;
 mod plugins;
 mod progress;
+mod skills;
 
-use args::{Cli, Command, PluginsCommand};
+use args::{Cli, Command, PluginsCommand, SkillsCommand};
 use clap::Parser;
 use error::CliError;
 use tracing_subscriber::EnvFilter;
@@ -61,6 +62,9 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
             seed,
             quiet,
         } => check::validate(paths, solve, &out, seed, quiet),
+        Command::Skills {
+            command: SkillsCommand::Bench(args),
+        } => skills::bench(args),
         Command::Plugins {
             command: PluginsCommand::List { config },
         } => plugins::plugins_table(config.as_deref()),

@@ -13,6 +13,7 @@ pub mod pipeline;
 pub mod plugins;
 pub mod render;
 pub mod scene;
+pub mod skillbench;
 pub mod source;
 pub mod task;
 pub mod trial;

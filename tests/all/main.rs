@@ -17,6 +17,7 @@ mod process;
 mod process_pick;
 mod replay;
 mod scenarios;
+mod skillbench;
 mod skills;
 mod symbolic;
 mod transports;

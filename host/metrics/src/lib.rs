@@ -11,6 +11,7 @@
 //!   per split and per task attribute, skill success rates from exact attempt logs, and error
 //!   statistics split by trial success.
 //! - [`render_table`] prints a report as fixed-width text.
+//! - [`Rate`] is a success rate with its 95 % Wilson interval ([`wilson`]).
 //!
 //! Undefined ratios (0/0) are `None`, serialized as JSON `null`; scoring never yields NaN and
 //! never panics.
@@ -19,6 +20,7 @@ pub mod error_code;
 pub mod errors;
 #[cfg(test)]
 mod fixtures;
+pub mod interval;
 mod ratio;
 pub mod record;
 pub mod report;
@@ -30,6 +32,7 @@ pub mod usage;
 
 pub use error_code::{ErrorCode, UnknownErrorCode};
 pub use errors::{ErrorGroup, ErrorStats};
+pub use interval::{Rate, wilson};
 pub use record::{AttemptRecord, ErrorEvent, Step, TrialRecord};
 pub use report::{MetricsReport, score};
 pub use skills::{SkillStat, skill_stats};

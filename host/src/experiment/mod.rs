@@ -8,7 +8,7 @@ mod load;
 mod manifest;
 pub mod observer;
 pub mod run_dir;
-mod schedule;
+pub(crate) mod schedule;
 
 pub use config::Config;
 pub use load::{load_planner, load_skills};
@@ -19,7 +19,7 @@ use crate::plugins::PluginError;
 use crate::plugins::spec::Fingerprint;
 use crate::source::SourceError;
 use crate::task::{self, Task};
-use crate::trial::TrialSpec;
+use crate::trial::{TrialOutput, TrialSpec};
 use homie_llm::ResponseCache;
 use homie_metrics::{MetricsReport, TrialRecord, score};
 use homie_plugin_api::RobotSpec;
@@ -55,6 +55,9 @@ pub enum ExperimentError {
     /// A trial worker failed outside the trial loop's own containment.
     #[error("{0}")]
     Worker(String),
+    /// A run option is out of its range.
+    #[error("{0}")]
+    Options(String),
     /// No task matched.
     #[error("no tasks to run (check experiment.tasks and experiment.only in {0})")]
     NoTasks(PathBuf),
@@ -241,7 +244,7 @@ impl Experiment {
             &specs,
             workers,
             |spec, output| Ok(run.commit_trial(&spec.task.id, spec.trial, output)?),
-            |finished: Finished| {
+            |finished: Finished<TrialOutput>| {
                 let report = report_of(&finished);
                 observer.trial_finished(&report);
                 if let Some(slot) = slots.get_mut(finished.index) {
@@ -332,7 +335,7 @@ impl Experiment {
 }
 
 /// The report of a finished trial.
-fn report_of(finished: &Finished) -> TrialReport {
+fn report_of(finished: &Finished<TrialOutput>) -> TrialReport {
     let output = &finished.output;
     TrialReport {
         record: output.record.clone(),

@@ -10,6 +10,14 @@
 //! <run>/timings.json                wall-clock and physics figures (not in the journals)
 //! ```
 //!
+//! A skill benchmark's run (`homie skills bench`) has the same `config.toml`, then:
+//!
+//! ```text
+//! <run>/episodes.json               the episode set (versioned, from the seed)
+//! <run>/journals/<episode>.json     one journal per episode (`go_to-0001.json`, …)
+//! <run>/skills.json                 the benchmark's report
+//! ```
+//!
 //! Every file is written whole: into a temporary file beside it (`<name>.tmp`), flushed to disk,
 //! renamed into place, and the directory flushed, so after a crash a file is either complete or
 //! absent. A trial is committed by [`RunDirectory::commit_trial`]: its pictures first, its
@@ -100,6 +108,13 @@ impl RunDirectory {
         })?;
         bytes.push(b'\n');
         write_whole(&path, &bytes)
+    }
+
+    /// Commits the journal of skill-benchmark episode `id` (a generated, path-safe name) as
+    /// `journals/<id>.json`.
+    pub fn commit_episode<T: Serialize>(&self, id: &str, journal: &T) -> Result<(), RunDirError> {
+        let name = format!("journals/{id}.json");
+        self.write_json(&name, journal)
     }
 
     /// Commits one finished trial of `task`: its pictures, then its journal.

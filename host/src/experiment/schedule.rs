@@ -1,7 +1,7 @@
-//! Scheduling trials over workers: each worker owns one planner and one skill set and takes the
-//! next trial not yet taken, so a trial's outcome depends only on its spec, whatever the number
-//! of workers. Each finished trial is committed by the worker that ran it; the calling thread
-//! hears of it in the order trials finish.
+//! Scheduling jobs (trials, skill-benchmark episodes) over workers: each worker owns its plugins
+//! and takes the next job not yet taken, so a job's outcome depends only on its spec, whatever the
+//! number of workers. Each finished job is committed by the worker that ran it; the calling
+//! thread hears of it in the order jobs finish.
 
 use super::ExperimentError;
 use crate::plugins::SkillSet;
@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc;
 use std::time::Instant;
 
-/// The plugins one worker drives.
+/// The plugins one trial worker drives.
 pub(super) struct Worker {
     /// Its planner.
     pub(super) planner: Box<dyn Planner>,
@@ -19,49 +19,73 @@ pub(super) struct Worker {
     pub(super) skills: SkillSet,
 }
 
-/// A trial as it finished: its index among the specs, its output and its wall-clock seconds.
-pub(super) struct Finished {
+/// A job as it finished: its index among the specs, its output and its wall-clock seconds.
+pub(crate) struct Finished<O> {
     /// Index of its spec.
-    pub(super) index: usize,
+    pub(crate) index: usize,
     /// What it produced.
-    pub(super) output: TrialOutput,
+    pub(crate) output: O,
     /// Wall-clock seconds it took.
-    pub(super) seconds: f64,
+    pub(crate) seconds: f64,
 }
 
-/// Runs every spec on `workers`; each finished trial is passed to `commit` on its worker's
-/// thread, then to `finished` on the calling thread. Stops at the first error of `commit` (the
-/// trials already running still finish) and returns it.
+/// Runs every trial spec on `workers` (see [`run_jobs`]).
 pub(super) fn run_all<C, F>(
     specs: &[TrialSpec],
     workers: Vec<Worker>,
     commit: C,
-    mut finished: F,
+    finished: F,
 ) -> Result<(), ExperimentError>
 where
     C: Fn(&TrialSpec, &TrialOutput) -> Result<(), ExperimentError> + Sync,
-    F: FnMut(Finished),
+    F: FnMut(Finished<TrialOutput>),
+{
+    let run = |worker: &mut Worker, spec: &TrialSpec| {
+        let output = run_trial(spec, worker.planner.as_mut(), &mut worker.skills);
+        tracing::info!(task = %spec.task.id, trial = spec.trial + 1, "trial finished");
+        output
+    };
+    run_jobs(specs, workers, run, commit, finished)
+}
+
+/// Runs every job on `workers` with `run`; each finished job is passed to `commit` on its
+/// worker's thread, then to `finished` on the calling thread. Stops at the first error of
+/// `commit` (the jobs already running still finish) and returns it.
+pub(crate) fn run_jobs<J, W, O, R, C, F>(
+    jobs: &[J],
+    workers: Vec<W>,
+    run: R,
+    commit: C,
+    mut finished: F,
+) -> Result<(), ExperimentError>
+where
+    J: Sync,
+    W: Send,
+    O: Send,
+    R: Fn(&mut W, &J) -> O + Sync,
+    C: Fn(&J, &O) -> Result<(), ExperimentError> + Sync,
+    F: FnMut(Finished<O>),
 {
     let next = AtomicUsize::new(0);
-    let (sender, receiver) = mpsc::channel::<Finished>();
+    let (sender, receiver) = mpsc::channel::<Finished<O>>();
     std::thread::scope(|scope| {
         let handles: Vec<_> = workers
             .into_iter()
             .map(|worker| {
                 let sender = sender.clone();
-                let (next, commit) = (&next, &commit);
-                scope.spawn(move || work(worker, specs, next, commit, &sender))
+                let (next, run, commit) = (&next, &run, &commit);
+                scope.spawn(move || work(worker, jobs, next, run, commit, &sender))
             })
             .collect();
         drop(sender);
-        for trial in receiver {
-            finished(trial);
+        for job in receiver {
+            finished(job);
         }
         let mut outcome = Ok(());
         for handle in handles {
             let result = handle.join().unwrap_or_else(|_| {
                 Err(ExperimentError::Worker(
-                    "a trial worker panicked outside any plugin call".to_string(),
+                    "a worker panicked outside any plugin call".to_string(),
                 ))
             });
             outcome = outcome.and(result);
@@ -70,31 +94,32 @@ where
     })
 }
 
-/// One worker's loop: take the next spec, run it, commit it, report it.
-fn work<C>(
-    mut worker: Worker,
-    specs: &[TrialSpec],
+/// One worker's loop: take the next job, run it, commit it, report it.
+fn work<J, W, O, R, C>(
+    mut worker: W,
+    jobs: &[J],
     next: &AtomicUsize,
+    run: &R,
     commit: &C,
-    sender: &mpsc::Sender<Finished>,
+    sender: &mpsc::Sender<Finished<O>>,
 ) -> Result<(), ExperimentError>
 where
-    C: Fn(&TrialSpec, &TrialOutput) -> Result<(), ExperimentError>,
+    R: Fn(&mut W, &J) -> O,
+    C: Fn(&J, &O) -> Result<(), ExperimentError>,
 {
     loop {
         let index = next.fetch_add(1, Ordering::Relaxed);
-        let Some(spec) = specs.get(index) else {
+        let Some(job) = jobs.get(index) else {
             return Ok(());
         };
         let started = Instant::now();
-        let output = run_trial(spec, worker.planner.as_mut(), &mut worker.skills);
+        let output = run(&mut worker, job);
         let seconds = started.elapsed().as_secs_f64();
-        if let Err(error) = commit(spec, &output) {
-            // No more trials for anyone: the run directory cannot take them.
-            next.store(specs.len(), Ordering::Relaxed);
+        if let Err(error) = commit(job, &output) {
+            // No more jobs for anyone: the run directory cannot take them.
+            next.store(jobs.len(), Ordering::Relaxed);
             return Err(error);
         }
-        tracing::info!(task = %spec.task.id, trial = spec.trial + 1, seconds, "trial finished");
         let report = Finished {
             index,
             output,

@@ -13,6 +13,11 @@ pub mod record;
 
 pub use attempt::{AttemptEnd, AttemptLog, Execution, Rejection};
 
+/// Rounds a journal figure to 0.1 mm (or 0.1 mrad, 0.1 ms), so journals stay readable.
+pub(crate) fn round4(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
 use crate::goals::GoalResult;
 use homie_metrics::TrialRecord;
 use homie_plugin_api::text::ParsedResponse;

@@ -7,7 +7,7 @@ use super::feedback::sentence;
 use super::verify::{Baseline, SuccessCriteria, verify};
 use crate::journal::{AttemptEnd, AttemptLog, Execution};
 use crate::plugins::guarded;
-use crate::world::{EntityId, World};
+use crate::world::{CommandReport, EntityId, World};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::{
     Action, ArmCommand, CONTROL_HZ, GripperCommand, Skill, SkillCommand, SkillRequest, SkillStatus,
@@ -57,6 +57,45 @@ pub fn execute(
     criteria: SuccessCriteria,
     seed: u64,
 ) -> Execution {
+    let setup = ExecutionSetup {
+        skill_name,
+        limits,
+        criteria,
+        seed,
+    };
+    execute_watched(world, skill, grounded, &setup, &mut |_, _| {})
+}
+
+/// How a subtask is executed: the skill's name in the records, the limits, the success criteria
+/// and the seed its requests derive theirs from.
+#[derive(Debug, Clone, Copy)]
+pub struct ExecutionSetup<'a> {
+    /// The skill's name in the attempt logs.
+    pub skill_name: &'a str,
+    /// Attempts and tick budgets.
+    pub limits: &'a ExecutionLimits,
+    /// The physical success conditions.
+    pub criteria: SuccessCriteria,
+    /// The seed of the skill requests.
+    pub seed: u64,
+}
+
+/// [`execute`], calling `watch` after every control tick a skill commands, with the world and
+/// what the host had to correct in the command (the skill benchmark counts collisions, limit
+/// violations and drops this way).
+pub fn execute_watched(
+    world: &mut World,
+    skill: &mut dyn Skill,
+    grounded: &Grounded,
+    setup: &ExecutionSetup<'_>,
+    watch: &mut dyn FnMut(&World, &CommandReport),
+) -> Execution {
+    let ExecutionSetup {
+        skill_name,
+        limits,
+        criteria,
+        seed,
+    } = *setup;
     let action = grounded.subtask.action;
     let verb = action.lower();
     let Some(target) = grounded.target else {
@@ -85,7 +124,7 @@ pub fn execute(
         feedback: None,
     };
     for attempt in 1..=max_attempts {
-        let log = run_attempt(world, skill, &job, attempt);
+        let log = run_attempt(world, skill, &job, attempt, watch);
         let success = log.success;
         execution.attempts.push(log);
         if success {
@@ -166,6 +205,7 @@ fn run_attempt(
     skill: &mut dyn Skill,
     job: &Job<'_>,
     attempt: u32,
+    watch: &mut dyn FnMut(&World, &CommandReport),
 ) -> AttemptLog {
     let baseline = Baseline::of(world, job.target);
     let path_before = world.robot().path_length;
@@ -183,7 +223,7 @@ fn run_attempt(
         base_path: 0.0,
     };
     match contained(|| skill.begin(&request)) {
-        Ok(()) => drive(world, skill, job, &mut log),
+        Ok(()) => drive(world, skill, job, &mut log, watch),
         Err(reason) => {
             log.end = AttemptEnd::PluginError;
             log.reason = Some(reason);
@@ -221,7 +261,13 @@ fn run_attempt(
 
 /// Steps a begun skill tick by tick until it reports done or failed, fails as a plugin, or its
 /// budget runs out; records how it ended in `log`.
-fn drive(world: &mut World, skill: &mut dyn Skill, job: &Job<'_>, log: &mut AttemptLog) {
+fn drive(
+    world: &mut World,
+    skill: &mut dyn Skill,
+    job: &Job<'_>,
+    log: &mut AttemptLog,
+    watch: &mut dyn FnMut(&World, &CommandReport),
+) {
     let budget = job.budget();
     for tick in 0..budget {
         let observation = world.skill_observation(tick, job.target, job.place);
@@ -233,9 +279,11 @@ fn drive(world: &mut World, skill: &mut dyn Skill, job: &Job<'_>, log: &mut Atte
                 return;
             }
         };
-        if world.control_step(&command).any() {
+        let report = world.control_step(&command);
+        if report.any() {
             log.clamped_ticks += 1;
         }
+        watch(world, &report);
         log.ticks = tick + 1;
         match command.status {
             SkillStatus::Running => {}

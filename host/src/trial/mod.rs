@@ -11,6 +11,7 @@ pub use pictures::TrialPicture;
 pub use settings::{ImageSettings, TrialSettings};
 
 use crate::goals::evaluate;
+use crate::journal::round4;
 use crate::journal::{
     self, Ask, EndReason, Execution, GroundingRecord, JournalLine, Rejection, RoundRecord,
 };
@@ -29,7 +30,7 @@ use homie_plugin_api::text::{ParsedResponse, system_prompt};
 use homie_plugin_api::{
     Action, HistoryEntry, ModelInfo, Planner, PlannerInfo, RobotSpec, TrialStart,
 };
-use start::{round4, start_pose};
+use start::start_pose;
 use std::sync::Arc;
 
 /// A finished trial.

@@ -2,13 +2,9 @@
 //! base fits.
 
 use super::TrialSpec;
+use crate::journal::round4;
 use crate::world::grid;
 use rand::{Rng, SeedableRng};
-
-/// Rounds a journal figure to 0.1 mm (or 0.1 mrad), so journals stay readable.
-pub(super) fn round4(v: f64) -> f64 {
-    (v * 1e4).round() / 1e4
-}
 
 /// The robot's start: the scene's start pose moved by a seeded random offset, kept only where the
 /// base fits (16 tries, else the scene's pose).

@@ -1,7 +1,7 @@
 //! Building a rapier world from a validated scene.
 
 use super::fingers::Fingers;
-use super::geometry::{vec3, yaw_pose};
+use super::geometry::{vec3, yaw_pose, yaw_rotation};
 use super::groups::{
     FLOOR_GROUPS, LINK_GROUPS, NO_ENTITY, OBJECT_GROUPS, ROBOT_GROUPS, STATIC_GROUPS,
 };
@@ -10,7 +10,7 @@ use super::robot::RobotState;
 use super::settings::WorldSettings;
 use super::step::{PHYSICS_DT, StepStats};
 use super::{Entity, EntityId, Link, World, grid};
-use crate::scene::{Affordances, Furniture, LocalBox, ObjectShape, Scene, SceneObject};
+use crate::scene::{Affordances, Furniture, JointDef, LocalBox, ObjectShape, Scene, SceneObject};
 use homie_plugin_api::{GraspModel, JointKind, RobotSpec, TargetKind};
 use rapier3d::control::KinematicCharacterController;
 use rapier3d::prelude::*;
@@ -23,12 +23,15 @@ const FRICTION: f32 = 0.9;
 /// Damping of door hinges and drawer slides (resists motion so links stay where they are left).
 const JOINT_DAMPING: f32 = 4.0;
 
+/// Builds the world; `joints` sets the joint position of openable furniture (by furniture index)
+/// before anything settles, carrying what rests on the moving link along.
 pub(super) fn build(
     scene: Arc<Scene>,
     spec: RobotSpec,
     start: [f64; 3],
     settings: WorldSettings,
     seed: u64,
+    joints: &[(usize, f64)],
 ) -> World {
     let mut physics = PhysicsWorld::new();
     physics.gravity = Vector::new(0.0, 0.0, -9.81);
@@ -62,9 +65,24 @@ pub(super) fn build(
             surfaces: Vec::new(),
         });
     }
+    let link_offsets: Vec<Option<Pose>> = scene
+        .furniture
+        .iter()
+        .enumerate()
+        .map(|(index, furniture)| {
+            let q = joints.iter().find(|(f, _)| *f == index).map(|(_, q)| *q);
+            Some(link_offset(furniture.joint.as_ref()?, q?))
+        })
+        .collect();
     for (index, furniture) in scene.furniture.iter().enumerate() {
         let id = EntityId(entities.len() as u32);
-        entities.push(add_furniture(&mut physics, id, index, furniture));
+        entities.push(add_furniture(
+            &mut physics,
+            id,
+            index,
+            furniture,
+            link_offsets[index],
+        ));
     }
     for (index, object) in scene.objects.iter().enumerate() {
         let id = EntityId(entities.len() as u32);
@@ -74,6 +92,7 @@ pub(super) fn build(
             index,
             object,
             &scene.furniture,
+            &link_offsets,
         ));
     }
 
@@ -156,11 +175,27 @@ fn union(boxes: impl IntoIterator<Item = LocalBox>) -> LocalBox {
     }
 }
 
+/// The moving link's pose in the furniture frame at joint position `q` (clamped to the joint's
+/// range): slid along the axis, or turned about the axis through the anchor.
+fn link_offset(def: &JointDef, q: f64) -> Pose {
+    let q = q.clamp(def.range[0], def.range[1]);
+    let axis = vec3(def.axis);
+    match def.kind {
+        JointKind::Prismatic => Pose::from_translation(axis * q as f32),
+        JointKind::Revolute => {
+            let anchor = vec3(def.anchor);
+            let turn = Pose::from_parts(Vector::ZERO, Rotation::from_axis_angle(axis, q as f32));
+            Pose::from_translation(anchor) * turn * Pose::from_translation(-anchor)
+        }
+    }
+}
+
 fn add_furniture(
     physics: &mut PhysicsWorld,
     id: EntityId,
     index: usize,
     furniture: &Furniture,
+    link_offset: Option<Pose>,
 ) -> Entity {
     let frame = furniture.frame;
     let pose = yaw_pose([frame.x, frame.y, 0.0], frame.yaw);
@@ -171,7 +206,7 @@ fn add_furniture(
     let link = furniture.joint.as_ref().map(|def| {
         let link_body = physics.insert_body(
             RigidBodyBuilder::dynamic()
-                .pose(pose)
+                .pose(link_offset.map_or(pose, |offset| pose * offset))
                 .angular_damping(1.0)
                 .linear_damping(1.0),
         );
@@ -242,6 +277,7 @@ fn add_object(
     index: usize,
     object: &SceneObject,
     furniture: &[Furniture],
+    link_offsets: &[Option<Pose>],
 ) -> Entity {
     let host = &furniture[object.furniture];
     let surface = &host.surfaces[object.surface];
@@ -251,10 +287,17 @@ fn add_object(
         surface.center[1] + object.offset[1],
         surface.center[2] + half[2] + 0.002,
     ];
-    let position = host.frame.point(local);
+    // What rests on a moving link set away from closed (a drawer's floor) moves with it.
+    let pose = match link_offsets.get(object.furniture) {
+        Some(Some(offset)) if surface.on_link => {
+            let frame = yaw_pose([host.frame.x, host.frame.y, 0.0], host.frame.yaw);
+            frame * *offset * Pose::from_parts(vec3(local), yaw_rotation(object.yaw))
+        }
+        _ => yaw_pose(host.frame.point(local), host.frame.yaw + object.yaw),
+    };
     let body = physics.insert_body(
         RigidBodyBuilder::dynamic()
-            .pose(yaw_pose(position, host.frame.yaw + object.yaw))
+            .pose(pose)
             .linear_damping(0.2)
             .angular_damping(0.5),
     );

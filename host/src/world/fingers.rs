@@ -97,6 +97,11 @@ impl Fingers {
         }
     }
 
+    /// The largest gap between the pads, m.
+    pub(crate) fn max_opening(&self) -> f64 {
+        self.spec.max_opening
+    }
+
     /// Starts closing (`true`) or opening the fingers.
     pub(crate) fn set_closing(&mut self, closing: bool) {
         self.closing = closing;

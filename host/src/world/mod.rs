@@ -9,6 +9,7 @@ mod fingers;
 pub mod geometry;
 pub mod grid;
 pub mod groups;
+mod initial;
 mod noise;
 mod query;
 mod robot;
@@ -16,6 +17,7 @@ pub mod scenery;
 pub mod settings;
 mod step;
 
+pub use initial::{InitialState, InitialStateError};
 pub use robot::{CommandReport, RobotState};
 pub use settings::{NoiseSettings, Profile, WorldSettings};
 pub use step::StepStats;
@@ -95,7 +97,7 @@ impl World {
         settings: WorldSettings,
         seed: u64,
     ) -> World {
-        build::build(scene, robot, start, settings, seed)
+        build::build(scene, robot, start, settings, seed, &[])
     }
 
     /// Ends a skill's attempt: the host's own motions (the arm's return to rest) are exact.

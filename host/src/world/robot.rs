@@ -56,6 +56,9 @@ pub struct RobotState {
     /// The base's path on the floor: its start `[x, y]`, then a point each time the base has
     /// moved at least 0.02 m from the last one recorded.
     pub trail: Vec<[f64; 2]>,
+    /// Physics steps in which the moving base touched an obstacle (the sliding controller
+    /// stopped or deflected it).
+    pub collision_steps: u64,
     pub(crate) base_body: RigidBodyHandle,
     pub(crate) gripper_body: RigidBodyHandle,
     pub(crate) base_command: [f64; 2],
@@ -106,6 +109,7 @@ impl RobotState {
             gripper_closed: false,
             path_length: 0.0,
             trail: vec![[start[0], start[1]]],
+            collision_steps: 0,
             base_body,
             gripper_body,
             base_command: [0.0, 0.0],

@@ -119,6 +119,7 @@ impl World {
             Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
         );
         let mut moved = [0.0, 0.0];
+        let mut touched = false;
         if v != 0.0 {
             let filter = QueryFilter::default()
                 .groups(BASE_OBSTACLES)
@@ -130,7 +131,7 @@ impl World {
                 &shape,
                 &shape_pose,
                 desired,
-                |_| {},
+                |_| touched = true,
             );
             moved = [
                 f64::from(movement.translation.x),
@@ -143,6 +144,7 @@ impl World {
             super::geometry::wrap_angle(pose[2] + w * dt),
         ];
         self.robot.path_length += moved[0].hypot(moved[1]);
+        self.robot.collision_steps += u64::from(touched);
         self.robot.pose = next;
         self.robot.record_trail();
         if let Some(body) = self.physics.bodies.get_mut(self.robot.base_body) {
