@@ -132,49 +132,72 @@ fn the_command_prints_a_table_and_refuses_bad_options_with_status_2() {
     }
 }
 
-/// The bundled experiment with Go to bound to the Python example `go_to_skill.py`, which drives
-/// straight at the target without a map, as its own configuration in `dir`.
-fn straight_line_config(dir: &Path) -> std::path::PathBuf {
+/// The bundled experiment with `action` (its `[skills]` key) bound to the Python example
+/// `script` as the process plugin `plugin`, written as its own configuration in `dir`.
+fn reference_config(dir: &Path, action: &str, plugin: &str, script: &str) -> std::path::PathBuf {
     let root = homie_tests::root();
     let text = format!(
-        "[experiment]\nname = \"straight\"\ntasks = [{tasks:?}]\nseed = 2025\noutput = {out:?}\n\n\
-         [planner]\nname = \"oracle\"\n\n[skills]\ngo_to = \"py-go-to\"\n\n\
-         [plugins.py-go-to]\nkind = \"process\"\ncommand = \"python3\"\nargs = [{script:?}]\n",
+        "[experiment]\nname = {plugin:?}\ntasks = [{tasks:?}]\nseed = 2025\noutput = {out:?}\n\n\
+         [planner]\nname = \"oracle\"\n\n[skills]\n{action} = {plugin:?}\n\n\
+         [plugins.{plugin}]\nkind = \"process\"\ncommand = \"python3\"\nargs = [{script:?}]\n",
         tasks = root.join("scenes/tasks").display().to_string(),
         out = dir.display().to_string(),
         script = root
-            .join("plugin-api/python/examples/go_to_skill.py")
+            .join("plugin-api/python/examples")
+            .join(script)
             .display()
             .to_string(),
     );
-    let path = dir.join("straight.toml");
+    let path = dir.join(format!("{plugin}.toml"));
     std::fs::write(&path, text).expect("writes");
     path
 }
 
-#[test]
-fn a_straight_line_process_skill_scores_clearly_below_the_built_in_navigation() {
+/// Benchmarks `action` on `episodes` episodes with the reference plugin and with the built-in
+/// skill, and checks that the reference's interval lies wholly below the built-in's.
+fn reference_scores_clearly_below(
+    action: homie_plugin_api::Action,
+    plugin: &str,
+    script: &str,
+    episodes: u32,
+) {
     let dir = tempfile::tempdir().expect("tempdir");
     let options = BenchOptions {
-        per_action: 40,
-        actions: vec![homie_plugin_api::Action::GoTo],
+        per_action: episodes,
+        actions: vec![action],
     };
-    let go_to = |config: &Path, out: &str| {
+    let run = |config: &Path, out: &str| {
         let experiment = Experiment::load(config).expect("config");
         let report =
             run_bench(&experiment, &options, &dir.path().join(out), &mut |_, _| {}).expect("runs");
         report.actions[0].clone()
     };
-    let straight = go_to(&straight_line_config(dir.path()), "straight");
-    let built_in = go_to(&homie_tests::root().join("config.toml"), "built-in");
-    assert_eq!(straight.skill, "py-go-to");
+    let key = homie::skillbench::action_key(action);
+    let reference = run(
+        &reference_config(dir.path(), &key, plugin, script),
+        "reference",
+    );
+    let built_in = run(&homie_tests::root().join("config.toml"), "built-in");
+    assert_eq!(reference.skill, plugin);
     let (low, high) = (
-        straight.success.expect("ran"),
+        reference.success.expect("ran"),
         built_in.success.expect("ran"),
     );
     assert_eq!(low.n, high.n, "the same episodes");
     assert!(
         low.clearly_below(&high),
-        "straight line {low:?} against the planner {high:?}"
+        "{plugin} {low:?} against the built-in {high:?}"
     );
+}
+
+#[test]
+fn a_straight_line_go_to_scores_clearly_below_the_built_in_navigation() {
+    let action = homie_plugin_api::Action::GoTo;
+    reference_scores_clearly_below(action, "py-go-to", "go_to_skill.py", 40);
+}
+
+#[test]
+fn a_centroid_pick_scores_clearly_below_the_built_in_pick() {
+    let action = homie_plugin_api::Action::Pick;
+    reference_scores_clearly_below(action, "centroid-pick", "centroid_pick_skill.py", 100);
 }

@@ -1,0 +1,78 @@
+"""A deliberately simple reference ``Pick``: grasp the object at its centroid.
+
+No grasp planning, no approach direction, no base motion: from wherever the base stands it solves
+the arm's inverse kinematics for the object's centre with the gripper level, moves the joints
+straight there (the host holds them to their speed limits), closes the gripper and lifts the
+grasp point 0.15 m. It is the floor a real pick policy has to clear: ``homie skills bench``
+compares them (docs/skills.md). The kinematics come from ``pick_skill.py`` beside it.
+
+Run: ``python3 centroid_pick_skill.py [--framing lines|length]`` (homie starts it for you).
+"""
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from homie_plugin import command, run_skill  # noqa: E402
+from pick_skill import Arm, arm_cmd, finite, joint_distance, solve, world_to_base  # noqa: E402
+
+LIFT = 0.15  # m the grasp point rises after closing
+ARRIVED = 0.02  # rad (or m for the torso): joints this close to their goal have arrived
+CLOSE_TICKS = 15  # ticks the gripper gets to close
+SETTLED_TICKS = 10  # ticks without joint motion that also count as arrived
+
+
+class CentroidPick:
+    """Phases: ``reach`` the centroid, ``close``, ``lift``."""
+
+    def begin(self, request):
+        """Starts an attempt on the requested object."""
+        if request.get("action") != "Pick":
+            raise ValueError("centroid-pick only picks")
+        self.arm = Arm(request["robot"]["arm"])
+        self.budget = request["budget_ticks"]
+        self.phase, self.goal, self.ticks = "reach", None, 0
+        self.last, self.still = None, 0
+
+    def end(self):
+        """Ends the attempt."""
+        self.phase = None
+
+    def step(self, obs):
+        """One tick of the current phase."""
+        if obs["tick"] >= self.budget:
+            return command(status="failed", reason="no result within the budget")
+        base, q = tuple(obs["base"]), tuple(obs["arm"])
+        if not (finite(*base) and finite(*q)):
+            return command(status="failed", reason="invalid observation")
+        if self.goal is None:
+            centre = world_to_base(base, tuple(obs["target"]["position"]))
+            self.goal = solve(self.arm, centre, 0.0)
+            lifted = (centre[0], centre[1], centre[2] + LIFT)
+            self.lifted = solve(self.arm, lifted, 0.0) if self.goal else None
+            if self.goal is None or self.lifted is None:
+                return command(status="failed", reason="the centroid is out of reach")
+        self.still = self.still + 1 if self.last and joint_distance(q, self.last) < 1e-4 else 0
+        self.last = q
+        if self.phase == "reach":
+            if self._arrived(q, self.goal):
+                self.phase, self.still = "close", 0
+            return arm_cmd(self.goal, gripper="open")
+        if self.phase == "close":
+            self.ticks += 1
+            if self.ticks >= CLOSE_TICKS:
+                self.phase, self.still = "lift", 0
+            return arm_cmd(self.goal, gripper="close")
+        if self._arrived(q, self.lifted):
+            return command(status="done")
+        return arm_cmd(self.lifted)
+
+    def _arrived(self, q, goal):
+        """At the goal, or stopped short of it (a joint tracking error or a blocked arm)."""
+        return joint_distance(q, goal) < ARRIVED or self.still >= SETTLED_TICKS
+
+
+if __name__ == "__main__":
+    run_skill(CentroidPick(), name="centroid-pick", actions=["Pick"])
