@@ -37,9 +37,9 @@ pub use planner::{
     ViewDirection, ViewImage,
 };
 pub use skill::{
-    ArmCommand, GraspModel, GripperCommand, GripperState, JointInfo, JointKind, Lidar,
-    OccupancyGrid, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus,
-    Surface, TargetInfo, TargetKind, TargetState,
+    ArmCommand, GraspModel, GraspRefusal, GripperCommand, GripperState, JointInfo, JointKind,
+    Lidar, OccupancyGrid, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
+    SkillStatus, Surface, TargetInfo, TargetKind, TargetState,
 };
 
 use serde::{Deserialize, Serialize};

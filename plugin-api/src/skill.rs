@@ -207,6 +207,32 @@ pub struct GripperState {
     pub holding: Option<u32>,
     /// Id of the articulated target whose handle is grasped.
     pub handle: Option<u32>,
+    /// Why the host refused the last close of the gripper when it took hold of nothing that was
+    /// within reach (absent otherwise, and from hosts before this field existed). Cleared when
+    /// the gripper opens.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refused: Option<GraspRefusal>,
+}
+
+/// Why the host refused a grasp of something within the grasp radius.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspRefusal {
+    /// The arm (shoulder, elbow, wrist, grasp point) passes through a door or drawer on the way:
+    /// nothing behind a closed front can be grasped.
+    ArmThroughLink,
+    /// Something lies between the grasp point and the object's surface.
+    Occluded,
+}
+
+impl GraspRefusal {
+    /// The refusal in words, for feedback and journals.
+    pub fn describe(self) -> &'static str {
+        match self {
+            GraspRefusal::ArmThroughLink => "the arm passes through a door or drawer",
+            GraspRefusal::Occluded => "something lies between the grasp point and the object",
+        }
+    }
 }
 
 /// Per-tick state of the target.

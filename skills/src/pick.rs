@@ -32,8 +32,8 @@ use crate::phase::{
 use crate::reposition::{BaseMove, choose_pose, choose_pose_around};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
-    Action, GraspModel, GripperSpec, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo,
-    SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+    Action, GraspModel, GraspRefusal, GripperSpec, PluginError, RobotSpec, Skill, SkillCommand,
+    SkillInfo, SkillObservation, SkillRequest, SkillStatus, TargetInfo,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -528,6 +528,13 @@ impl State {
                 "grasped something other than {name}"
             ))),
             None if *ticks < self.hand.close_ticks() => Turn::Reply(SkillCommand::idle()),
+            // No grasp from here can take: the arm reaches through a closed front.
+            None if obs.gripper.refused == Some(GraspRefusal::ArmThroughLink) => {
+                Turn::Reply(fail_letting_go(format!(
+                    "the grasp of {name} was refused: {}",
+                    GraspRefusal::ArmThroughLink.describe()
+                )))
+            }
             None => self.regrasp(obs),
         }
     }

@@ -48,6 +48,10 @@ pub struct AttemptLog {
     pub reset_ticks: u32,
     /// Base path length during the attempt, m.
     pub base_path: f64,
+    /// When the attempt failed: the last grasp the host refused during it, and why (the arm
+    /// through a door or drawer, something in the way), naming what was in the way.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refusal: Option<String>,
 }
 
 /// The result of executing a subtask.

@@ -221,6 +221,7 @@ fn run_attempt(
         clamped_ticks: 0,
         reset_ticks: 0,
         base_path: 0.0,
+        refusal: None,
     };
     match contained(|| skill.begin(&request)) {
         Ok(()) => drive(world, skill, job, &mut log, watch),
@@ -254,6 +255,7 @@ fn run_attempt(
             if log.end == AttemptEnd::Done || log.reason.is_none() {
                 log.reason = Some(reason);
             }
+            log.refusal = world.attempt_refusal();
         }
     }
     log

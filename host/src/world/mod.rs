@@ -115,6 +115,16 @@ impl World {
     pub fn begin_attempt(&mut self) {
         let revolute = std::array::from_fn(|k| k != 0);
         self.noise.begin_attempt(self.robot.pose, revolute);
+        self.robot.attempt_refusal = None;
+    }
+
+    /// The last grasp the host refused since the attempt began, in words naming what was in
+    /// the way (`the arm passes through a door or drawer (top_drawer)`).
+    pub fn attempt_refusal(&self) -> Option<String> {
+        self.robot
+            .attempt_refusal
+            .as_ref()
+            .map(|(refusal, what)| format!("{} ({what})", refusal.describe()))
     }
 
     /// The scene this world was built from.

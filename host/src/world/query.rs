@@ -400,6 +400,7 @@ impl World {
                 closed: self.robot.gripper_closed,
                 holding: self.held().map(|h| h.0),
                 handle: self.robot.handle.map(|h| h.0),
+                refused: self.robot.refusal.as_ref().map(|(r, _)| *r),
             },
             target: target_state,
             place,

@@ -5,7 +5,7 @@ use super::EntityId;
 use super::build::base_collider;
 use super::geometry::{vec3, yaw_pose, yaw_rotation};
 use homie_plugin_api::kinematics::{ARM_DOF, base_to_world};
-use homie_plugin_api::{ArmCommand, RobotSpec, SkillCommand};
+use homie_plugin_api::{ArmCommand, GraspRefusal, RobotSpec, SkillCommand};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -65,6 +65,11 @@ pub struct RobotState {
     pub(crate) arm_command: ArmCommand,
     pub(crate) hold: Option<Hold>,
     pub(crate) handle: Option<EntityId>,
+    /// Why the last close took hold of nothing within reach (cleared when the gripper opens),
+    /// with the name of what was in the way.
+    pub(crate) refusal: Option<(GraspRefusal, String)>,
+    /// The last refusal since the attempt began (kept when the gripper opens again).
+    pub(crate) attempt_refusal: Option<(GraspRefusal, String)>,
 }
 
 fn finite_or(value: f64, fallback: f64, report: &mut CommandReport) -> f64 {
@@ -116,6 +121,8 @@ impl RobotState {
             arm_command: ArmCommand::Hold,
             hold: None,
             handle: None,
+            refusal: None,
+            attempt_refusal: None,
         }
     }
 

@@ -7,7 +7,9 @@ use super::geometry::{arr3, vec3, yaw_pose};
 use super::groups::{ARM_BLOCKERS, BASE_OBSTACLES, HELD_GROUPS, OBJECT_GROUPS, SIGHT_BLOCKERS};
 use super::robot::{CommandReport, Hold};
 use super::{EntityId, World};
-use homie_plugin_api::{CONTROL_HZ, GripperCommand, PHYSICS_HZ, SkillCommand, TargetKind};
+use homie_plugin_api::{
+    CONTROL_HZ, GraspRefusal, GripperCommand, PHYSICS_HZ, SkillCommand, TargetKind,
+};
 use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -215,6 +217,55 @@ impl World {
         if object.is_none() {
             self.grasp_handle(grasp, radius);
         }
+        if object.is_none() && self.robot.handle.is_none() {
+            self.robot.refusal = self.refusal_at(grasp, radius);
+            if self.robot.refusal.is_some() {
+                self.robot.attempt_refusal.clone_from(&self.robot.refusal);
+            }
+        }
+    }
+
+    /// Why a close at `grasp` took hold of nothing though something lay within `radius`: the arm
+    /// passes through a door or drawer (named), or (magic grasp) something lies between the grasp
+    /// point and the object (named). `None` when nothing was within reach, and for objects under
+    /// the physical grasp, whose fingers decide by contact.
+    fn refusal_at(&self, grasp: [f64; 3], radius: f64) -> Option<(GraspRefusal, String)> {
+        let object = self
+            .entities
+            .iter()
+            .filter(|_| self.fingers.is_none())
+            .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
+            .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
+            .filter(|(_, d)| *d <= radius)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(id, _)| id);
+        let handle = self.entities.iter().filter(|e| e.link.is_some()).find(|e| {
+            self.handle_world(e.id)
+                .is_some_and(|h| distance(h, grasp) <= radius)
+        });
+        let own_link = handle.and_then(|e| e.link.as_ref().map(|l| l.body));
+        if object.is_none() && handle.is_none() {
+            return None;
+        }
+        let except = if object.is_some() { None } else { own_link };
+        if let Some(link) = self.link_blocking_arm(except) {
+            return Some((GraspRefusal::ArmThroughLink, self.collider_name(link)));
+        }
+        let id = object?;
+        let nearest = self.nearest_surface_point(id, grasp)?;
+        let body = self.entity(id).body;
+        let blocker = self.segment_hit(grasp, nearest, SIGHT_BLOCKERS, body)?;
+        Some((GraspRefusal::Occluded, self.collider_name(blocker)))
+    }
+
+    /// The name of the entity a collider belongs to (`something` for walls, the robot and the
+    /// floor).
+    fn collider_name(&self, collider: ColliderHandle) -> String {
+        self.physics
+            .colliders
+            .get(collider)
+            .and_then(|c| self.entities.get(c.user_data as usize))
+            .map_or_else(|| "something".to_string(), |e| e.name.clone())
     }
 
     /// The graspable object nearest to the grasp point within `radius` of its surface, reached
@@ -255,12 +306,18 @@ impl World {
     /// door or drawer other than `except`. The arm is not simulated as colliders, so this is
     /// checked when it grasps.
     fn arm_blocked_by_link(&self, except: Option<RigidBodyHandle>) -> bool {
+        self.link_blocking_arm(except).is_some()
+    }
+
+    /// A collider of the door or drawer (other than `except`'s) that a segment of the arm chain
+    /// passes through.
+    fn link_blocking_arm(&self, except: Option<RigidBodyHandle>) -> Option<ColliderHandle> {
         let points = self.robot.spec.arm.points(&self.robot.arm);
         let chain = [points.shoulder, points.elbow, points.wrist, points.grasp]
             .map(|p| homie_plugin_api::kinematics::base_to_world(self.robot.pose, p));
         chain
             .windows(2)
-            .any(|pair| self.segment_hits(pair[0], pair[1], ARM_BLOCKERS, except))
+            .find_map(|pair| self.segment_hit(pair[0], pair[1], ARM_BLOCKERS, except))
     }
 
     /// Whether nothing but the object lies between the grasp point and the object's surface.
@@ -282,9 +339,20 @@ impl World {
         groups: InteractionGroups,
         exclude: Option<RigidBodyHandle>,
     ) -> bool {
+        self.segment_hit(a, b, groups, exclude).is_some()
+    }
+
+    /// The first collider of `groups` (other than `exclude`'s) the segment from `a` to `b` hits.
+    fn segment_hit(
+        &self,
+        a: [f64; 3],
+        b: [f64; 3],
+        groups: InteractionGroups,
+        exclude: Option<RigidBodyHandle>,
+    ) -> Option<ColliderHandle> {
         let length = distance(a, b);
         if length < 1e-6 {
-            return false;
+            return None;
         }
         let direction = vec3([
             (b[0] - a[0]) / length,
@@ -299,7 +367,7 @@ impl World {
         let reach = (length - 1e-3).max(0.0) as f32;
         self.physics
             .cast_ray(&Ray::new(vec3(a), direction), reach, true, filter)
-            .is_some()
+            .map(|(collider, _)| collider)
     }
 
     /// Fixes an object to the gripper at its current offset.
@@ -329,6 +397,7 @@ impl World {
     /// Opens the gripper, releasing whatever it holds.
     fn release(&mut self) {
         self.robot.gripper_closed = false;
+        self.robot.refusal = None;
         if let Some(fingers) = &mut self.fingers {
             fingers.set_closing(false);
         }

@@ -96,38 +96,9 @@ fn magic_grasp_holds_within_radius_only() {
         gripper: GripperCommand::Open,
         ..SkillCommand::idle()
     });
-    // Search joint space for a configuration whose grasp point is just above the apple.
-    let spec = world.robot().spec.clone();
-    let goal = [1.1, 0.37, 0.94 + 0.08];
-    let mut best = (f64::INFINITY, spec.arm.rest);
-    for lift in [0.0, 0.1, 0.2, 0.3, 0.4] {
-        for i in 0..40 {
-            for j in 0..40 {
-                let q = [
-                    lift,
-                    0.0,
-                    -1.6 + 3.2 * i as f64 / 39.0,
-                    -2.6 + 5.2 * j as f64 / 39.0,
-                    -1.2,
-                ];
-                let p = homie_plugin_api::kinematics::base_to_world(
-                    world.robot().pose,
-                    spec.arm.forward(&q),
-                );
-                let d = step::distance(p, goal);
-                if d < best.0 {
-                    best = (d, q);
-                }
-            }
-        }
-    }
-    assert!(
-        best.0 < 0.06,
-        "no configuration reaches the apple: {}",
-        best.0
-    );
+    let q = reach_towards(&world, [1.1, 0.37, 0.94 + 0.08]);
     let reach = SkillCommand {
-        arm: ArmCommand::Position(best.1),
+        arm: ArmCommand::Position(q),
         ..SkillCommand::idle()
     };
     for _ in 0..150 {
@@ -139,7 +110,7 @@ fn magic_grasp_holds_within_radius_only() {
     });
     assert_eq!(world.held(), Some(apple));
     // Lift: the apple follows.
-    let mut up = best.1;
+    let mut up = q;
     up[0] += 0.0;
     up[2] += 0.3;
     for _ in 0..60 {
@@ -164,6 +135,80 @@ fn magic_grasp_holds_within_radius_only() {
         world.support_of(apple).map(|s| s.0),
         Some(id(&world, "counter"))
     );
+}
+
+/// A joint configuration (searched on a grid of joint space) whose grasp point lies within
+/// 6 cm of the world point `goal`.
+fn reach_towards(world: &World, goal: [f64; 3]) -> [f64; 5] {
+    let spec = world.robot().spec.clone();
+    let mut best = (f64::INFINITY, spec.arm.rest);
+    for lift in [0.0, 0.1, 0.2, 0.3, 0.4] {
+        for i in 0..40 {
+            for j in 0..40 {
+                let q = [
+                    lift,
+                    0.0,
+                    -1.6 + 3.2 * i as f64 / 39.0,
+                    -2.6 + 5.2 * j as f64 / 39.0,
+                    -1.2,
+                ];
+                let p = homie_plugin_api::kinematics::base_to_world(
+                    world.robot().pose,
+                    spec.arm.forward(&q),
+                );
+                let d = step::distance(p, goal);
+                if d < best.0 {
+                    best = (d, q);
+                }
+            }
+        }
+    }
+    assert!(
+        best.0 < 0.06,
+        "no configuration reaches {goal:?}: {}",
+        best.0
+    );
+    best.1
+}
+
+#[test]
+fn a_grasp_through_a_closed_drawer_is_refused_with_its_reason() {
+    // In front of the closed top drawer, reaching for the spoon inside it.
+    let mut world = world_at([2.5, 1.35, -std::f64::consts::FRAC_PI_2]);
+    let spoon = id(&world, "spoon");
+    let mut goal = world.entity_box(spoon).center;
+    goal[2] += 0.03;
+    let reach = SkillCommand {
+        arm: ArmCommand::Position(reach_towards(&world, goal)),
+        ..SkillCommand::idle()
+    };
+    world.begin_attempt();
+    for _ in 0..150 {
+        world.control_step(&reach);
+    }
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Close,
+        ..SkillCommand::idle()
+    });
+    assert_eq!(world.held(), None);
+    let seen = world.skill_observation(0, spoon, None).gripper.refused;
+    assert_eq!(seen, Some(homie_plugin_api::GraspRefusal::ArmThroughLink));
+    let said = world.attempt_refusal().expect("recorded");
+    assert!(said.contains("top_drawer"), "{said}");
+    world.control_step(&SkillCommand {
+        gripper: GripperCommand::Open,
+        ..SkillCommand::idle()
+    });
+    assert_eq!(
+        world.skill_observation(1, spoon, None).gripper.refused,
+        None
+    );
+    assert!(
+        world.attempt_refusal().is_some(),
+        "kept for the attempt's record"
+    );
+    world.begin_attempt();
+    assert_eq!(world.attempt_refusal(), None);
 }
 
 #[test]

@@ -714,6 +714,10 @@ class PickSkill:
                                    reason="grasped something other than %s" % name)
                 if st["ticks"] < 8:
                     return command()
+                if obs["gripper"].get("refused") == "arm_through_link":  # no grasp from here can take
+                    return command(gripper="open", status="failed",
+                                   reason="the grasp of %s was refused: the arm passes through a "
+                                          "door or drawer" % name)
                 if st["regrasped"]:
                     return command(gripper="open", status="failed",
                                    reason="the grasp did not take on %s" % name)

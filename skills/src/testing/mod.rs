@@ -235,6 +235,7 @@ impl Sim {
                 closed: false,
                 holding: None,
                 handle: None,
+                refused: None,
             },
             objects: vec![],
             surfaces: vec![],
