@@ -119,6 +119,29 @@ pub fn run_bench(
     })?;
     run.write_config(&resolved)?;
     run.write_json("episodes.json", &set)?;
+    let journals = run_episodes(experiment, &scenes, &set, workers, &run, progress)?;
+    let report = BenchReport {
+        version: set.version,
+        seed: set.seed,
+        per_action: set.per_action,
+        world: settings.world,
+        actions: score(&journals),
+    };
+    run.write_json("skills.json", &report)?;
+    Ok(report)
+}
+
+/// Runs every episode of `set` on `workers`, committing each journal into `run`; returns the
+/// journals in episode order.
+fn run_episodes(
+    experiment: &Experiment,
+    scenes: &[Arc<Scene>],
+    set: &EpisodeSet,
+    workers: Vec<SkillSet>,
+    run: &RunDirectory,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<Vec<EpisodeJournal>, ExperimentError> {
+    let (seed, settings) = (experiment.config.seed(), experiment.config.settings());
     let by_name: BTreeMap<&str, &Arc<Scene>> =
         scenes.iter().map(|s| (s.name.as_str(), s)).collect();
     let total = set.episodes.len();
@@ -128,12 +151,9 @@ pub fn run_bench(
         &set.episodes,
         workers,
         |skills: &mut SkillSet, episode: &Episode| {
-            let seed = trial_seed(config.seed(), &episode.id, 0);
-            let (scene, loaded) = (
-                by_name.get(episode.scene.as_str()),
-                skills.for_action(episode.action, None),
-            );
-            match (scene, loaded) {
+            let seed = trial_seed(seed, &episode.id, 0);
+            let scene = by_name.get(episode.scene.as_str());
+            match (scene, skills.for_action(episode.action, None)) {
                 (Some(scene), Some(loaded)) => {
                     let name = loaded.info.name.clone();
                     run_episode(scene, episode, settings, loaded.skill.as_mut(), &name, seed)
@@ -150,16 +170,7 @@ pub fn run_bench(
             }
         },
     )?;
-    let journals: Vec<EpisodeJournal> = journals.into_iter().flatten().collect();
-    let report = BenchReport {
-        version: set.version,
-        seed: set.seed,
-        per_action: set.per_action,
-        world: settings.world,
-        actions: score(&journals),
-    };
-    run.write_json("skills.json", &report)?;
-    Ok(report)
+    Ok(journals.into_iter().flatten().collect())
 }
 
 /// The journal of an episode whose scene or skill is missing (the checks before the run rule
