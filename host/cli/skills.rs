@@ -12,16 +12,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 pub(crate) fn bench(args: BenchArgs) -> Result<String, CliError> {
     let mut experiment = Experiment::load(&args.config)?;
     if let Some(name) = &args.profile {
-        let profile = Profile::ALL
-            .into_iter()
-            .find(|p| p.name() == name)
-            .ok_or_else(|| {
-                let known: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
-                CliError::Input(format!(
-                    "--profile: unknown profile (known: {})",
-                    known.join(", ")
-                ))
-            })?;
+        let profile = Profile::named(name).ok_or_else(|| {
+            CliError::Input(format!(
+                "--profile: unknown profile (known: {})",
+                Profile::names()
+            ))
+        })?;
         experiment.config = experiment.config.with_profile(profile);
     }
     let mut actions = Vec::new();

@@ -221,6 +221,12 @@ impl ObjectShape {
         }
     }
 
+    /// Its narrowest horizontal width: what a parallel gripper closing across it must span, m.
+    pub fn grip_width(&self) -> f64 {
+        let h = self.half_extents();
+        2.0 * h[0].min(h[1])
+    }
+
     /// Radius of the footprint's bounding circle.
     pub fn footprint_radius(&self) -> f64 {
         let h = self.half_extents();

@@ -15,6 +15,7 @@ use crate::pipeline::verify::SuccessCriteria;
 use crate::scene::{Furniture, Scene, WorldBox};
 use crate::world::{EntityId, InitialState, World, WorldSettings};
 use homie_plugin_api::{Action, JointKind, RobotSpec, TargetKind};
+use homie_skills::grid::Cell;
 use rand::seq::IndexedRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -77,6 +78,8 @@ pub fn action_key(action: Action) -> String {
 struct Probe {
     world: World,
     floor: Option<Floor>,
+    /// The floor's free cells, in row order.
+    free: Vec<Cell>,
 }
 
 struct Generator<'a> {
@@ -153,7 +156,9 @@ impl Generator<'_> {
                 &world.occupancy_grid(),
                 self.robot.base_radius + START_MARGIN,
             );
-            self.probes.insert(key.clone(), Probe { world, floor });
+            let free = floor.as_ref().map(Floor::free_cells).unwrap_or_default();
+            let probe = Probe { world, floor, free };
+            self.probes.insert(key.clone(), probe);
         }
         self.probes.get(&key)
     }
@@ -169,8 +174,7 @@ impl Generator<'_> {
         let goto_distance = self.criteria.goto_distance;
         let rooms = self.scenes[scene].rooms.clone();
         let probe = self.probe(scene, &InitialState::default())?;
-        let floor = probe.floor.as_ref()?;
-        let free = floor.free_cells();
+        let (floor, free) = (probe.floor.as_ref()?, &probe.free);
         let targets: Vec<EntityId> = probe.world.entities().iter().map(|e| e.id).collect();
         let room_of = |p: [f64; 2]| rooms.iter().position(|r| r.contains(p));
         for _ in 0..NAVIGATION_TRIES {
@@ -254,7 +258,7 @@ impl Generator<'_> {
         let opening = self.robot.gripper.max_opening - FIT_MARGIN;
         let objects: Vec<usize> = (0..s.objects.len())
             .filter(|&i| s.objects[i].affordances.graspable)
-            .filter(|&i| grip_width(&s.objects[i].shape) <= opening)
+            .filter(|&i| s.objects[i].shape.grip_width() <= opening)
             .collect();
         let index = *objects.choose(rng)?;
         let object = &s.objects[index];
@@ -369,12 +373,6 @@ fn open_state(furniture: &Furniture) -> InitialState {
     }
 }
 
-/// The width an object shows the fingers at its narrowest, m.
-fn grip_width(shape: &crate::scene::ObjectShape) -> f64 {
-    let half = shape.half_extents();
-    2.0 * half[0].min(half[1])
-}
-
 /// The entity of `kind` named `name`.
 fn find(world: &World, kind: TargetKind, name: &str) -> Option<EntityId> {
     world
@@ -394,9 +392,10 @@ fn stand_near(
 ) -> Option<[f64; 3]> {
     let floor = probe.floor.as_ref()?;
     let reach = distance - floor.resolution();
-    let cells: Vec<_> = floor
-        .free_cells()
-        .into_iter()
+    let cells: Vec<Cell> = probe
+        .free
+        .iter()
+        .copied()
         .filter(|&c| footprint.footprint_distance(floor.center(c)) <= reach)
         .collect();
     let p = floor.center(*cells.choose(rng)?);

@@ -80,7 +80,8 @@ impl Floor {
         self.grid.resolution()
     }
 
-    /// Whether the base centre may stand at `p`.
+    /// Whether the base centre may stand at `p` (the tests' check of starts).
+    #[cfg(test)]
     pub(crate) fn is_free(&self, p: [f64; 2]) -> bool {
         self.grid.free(self.grid.cell_of(p))
     }

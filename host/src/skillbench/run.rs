@@ -3,7 +3,6 @@
 //! did measured tick by tick.
 
 use super::episode::Episode;
-use super::geodesic::Floor;
 use crate::ground::resolve;
 use crate::journal::Execution;
 use crate::journal::round4;
@@ -11,7 +10,7 @@ use crate::pipeline::checks::Grounded;
 use crate::pipeline::execute::{ExecutionSetup, execute_watched};
 use crate::scene::Scene;
 use crate::trial::TrialSettings;
-use crate::world::{CommandReport, EntityId, World, WorldSettings};
+use crate::world::{CommandReport, EntityId, World, WorldSettings, grid};
 use homie_plugin_api::{Action, CONTROL_HZ, RobotSpec, Skill, Subtask};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -118,9 +117,11 @@ fn reset(
         &episode.initial,
     )
     .map_err(|e| e.to_string())?;
-    let floor = Floor::new(&world.occupancy_grid(), radius)
-        .ok_or_else(|| "the scene's occupancy grid is unusable".to_string())?;
-    if !floor.is_free([episode.start[0], episode.start[1]]) {
+    if !grid::base_fits(
+        &world.occupancy_grid(),
+        [episode.start[0], episode.start[1]],
+        radius,
+    ) {
         return Err("start: the base does not fit there".to_string());
     }
     let named = |field: &str, name: &str| -> Result<EntityId, String> {

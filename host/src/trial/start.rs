@@ -14,16 +14,6 @@ pub(super) fn start_pose(spec: &TrialSpec) -> [f64; 3] {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(spec.seed);
     let grid = grid::static_grid(scene, spec.robot.base_height + grid::HEIGHT_MARGIN);
     let radius = spec.robot.base_radius + 0.05;
-    let fits = |p: [f64; 3]| {
-        let steps = (radius / grid.resolution).ceil() as i64;
-        let (cx, cy) = grid.cell_of([p[0], p[1]]);
-        (-steps..=steps).all(|dy| {
-            (-steps..=steps).all(|dx| {
-                let c = grid.center_of(cx + dx, cy + dy);
-                (c[0] - p[0]).hypot(c[1] - p[1]) > radius || !grid.is_occupied(cx + dx, cy + dy)
-            })
-        })
-    };
     for _ in 0..16 {
         let j = spec.settings.start_jitter;
         let y = spec.settings.start_yaw_jitter;
@@ -35,7 +25,7 @@ pub(super) fn start_pose(spec: &TrialSpec) -> [f64; 3] {
         if j == 0.0 && y == 0.0 {
             break;
         }
-        if fits(candidate) {
+        if grid::base_fits(&grid, [candidate[0], candidate[1]], radius) {
             return candidate.map(round4);
         }
     }

@@ -40,6 +40,19 @@ pub fn mark_box(grid: &mut OccupancyGrid, b: &WorldBox, height: f64) {
     }
 }
 
+/// Whether a base of radius `radius` centred at `p` fits: every cell whose centre lies within
+/// the radius is free.
+pub fn base_fits(grid: &OccupancyGrid, p: [f64; 2], radius: f64) -> bool {
+    let steps = (radius / grid.resolution).ceil() as i64;
+    let (cx, cy) = grid.cell_of(p);
+    (-steps..=steps).all(|dy| {
+        (-steps..=steps).all(|dx| {
+            let c = grid.center_of(cx + dx, cy + dy);
+            (c[0] - p[0]).hypot(c[1] - p[1]) > radius || !grid.is_occupied(cx + dx, cy + dy)
+        })
+    })
+}
+
 /// The grid of walls and static furniture parts (links are added per query, in their current
 /// state).
 pub fn static_grid(scene: &Scene, height: f64) -> OccupancyGrid {

@@ -95,7 +95,7 @@ impl World {
         let shape = self.scene.objects[self.entity(id).scene_index].shape;
         let half = shape.half_extents();
         if let Some(fingers) = &self.fingers
-            && 2.0 * half[0].min(half[1]) > fingers.max_opening()
+            && shape.grip_width() > fingers.max_opening()
         {
             return Err(InitialStateError::NotHeld(
                 "it is wider than the open fingers".into(),

@@ -28,6 +28,17 @@ impl Profile {
         }
     }
 
+    /// The profile called `name` in the configuration.
+    pub fn named(name: &str) -> Option<Profile> {
+        Profile::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// Every profile's name, comma-separated, for messages.
+    pub fn names() -> String {
+        let names: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
+        names.join(", ")
+    }
+
     /// The setting it stands for.
     pub fn settings(self) -> WorldSettings {
         match self {

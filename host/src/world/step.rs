@@ -160,7 +160,7 @@ impl World {
         let Some(handle) = self.handle_world(id) else {
             return;
         };
-        let Some(link) = self.entity(id).link.as_ref().map(|l| l.body) else {
+        let Some(link) = self.link_body(id) else {
             return;
         };
         let grasp = self.robot.grasp_point();
@@ -231,23 +231,18 @@ impl World {
     /// the physical grasp, whose fingers decide by contact.
     fn refusal_at(&self, grasp: [f64; 3], radius: f64) -> Option<(GraspRefusal, String)> {
         let object = self
-            .entities
-            .iter()
+            .graspables_within(grasp, radius)
             .filter(|_| self.fingers.is_none())
-            .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
-            .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
-            .filter(|(_, d)| *d <= radius)
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(id, _)| id);
-        let handle = self.entities.iter().filter(|e| e.link.is_some()).find(|e| {
-            self.handle_world(e.id)
-                .is_some_and(|h| distance(h, grasp) <= radius)
-        });
-        let own_link = handle.and_then(|e| e.link.as_ref().map(|l| l.body));
+        let handle = self.handles_within(grasp, radius).next().map(|(id, _)| id);
         if object.is_none() && handle.is_none() {
             return None;
         }
-        let except = if object.is_some() { None } else { own_link };
+        let except = match object {
+            Some(_) => None,
+            None => handle.and_then(|id| self.link_body(id)),
+        };
         if let Some(link) = self.link_blocking_arm(except) {
             return Some((GraspRefusal::ArmThroughLink, self.collider_name(link)));
         }
@@ -273,29 +268,51 @@ impl World {
     fn graspable_near(&self, grasp: [f64; 3], radius: f64) -> Option<EntityId> {
         // An arm that reaches through a door or drawer front grasps nothing behind it.
         let arm_clear = !self.arm_blocked_by_link(None);
-        self.entities
-            .iter()
+        self.graspables_within(grasp, radius)
             .filter(|_| arm_clear)
-            .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
-            .filter_map(|e| Some((e.id, self.surface_distance(e.id, grasp)?)))
-            .filter(|(_, d)| *d <= radius)
             .filter(|(id, _)| self.in_reach_of_gripper(*id, grasp))
             .min_by(|a, b| a.1.total_cmp(&b.1))
             .map(|(id, _)| id)
+    }
+
+    /// Graspable objects within `radius` of the grasp point (of their surface), with that
+    /// distance.
+    fn graspables_within(
+        &self,
+        grasp: [f64; 3],
+        radius: f64,
+    ) -> impl Iterator<Item = (EntityId, f64)> + '_ {
+        self.entities
+            .iter()
+            .filter(|e| e.kind == TargetKind::Object && e.affordances.graspable)
+            .filter_map(move |e| Some((e.id, self.surface_distance(e.id, grasp)?)))
+            .filter(move |(_, d)| *d <= radius)
+    }
+
+    /// Handles of doors and drawers within `radius` of the grasp point, with that distance.
+    fn handles_within(
+        &self,
+        grasp: [f64; 3],
+        radius: f64,
+    ) -> impl Iterator<Item = (EntityId, f64)> + '_ {
+        self.entities
+            .iter()
+            .filter(|e| e.link.is_some())
+            .filter_map(move |e| Some((e.id, distance(self.handle_world(e.id)?, grasp))))
+            .filter(move |(_, d)| *d <= radius)
+    }
+
+    /// The body of an entity's door or drawer.
+    fn link_body(&self, id: EntityId) -> Option<RigidBodyHandle> {
+        self.entity(id).link.as_ref().map(|l| l.body)
     }
 
     /// Grasps the nearest handle within `radius` of the grasp point that the arm reaches
     /// without passing through another door or drawer.
     fn grasp_handle(&mut self, grasp: [f64; 3], radius: f64) {
         let handle = self
-            .entities
-            .iter()
-            .filter(|e| e.link.is_some())
-            .filter_map(|e| Some((e.id, distance(self.handle_world(e.id)?, grasp))))
-            .filter(|(_, d)| *d <= radius)
-            .filter(|(id, _)| {
-                !self.arm_blocked_by_link(self.entity(*id).link.as_ref().map(|l| l.body))
-            })
+            .handles_within(grasp, radius)
+            .filter(|(id, _)| !self.arm_blocked_by_link(self.link_body(*id)))
             .min_by(|a, b| a.1.total_cmp(&b.1));
         if let Some((id, _)) = handle {
             self.robot.handle = Some(id);
@@ -416,7 +433,7 @@ impl World {
 
     fn release_handle(&mut self) {
         if let Some(id) = self.robot.handle.take()
-            && let Some(body) = self.entity(id).link.as_ref().map(|l| l.body)
+            && let Some(body) = self.link_body(id)
             && let Some(body) = self.physics.bodies.get_mut(body)
         {
             body.reset_forces(true);

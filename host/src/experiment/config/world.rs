@@ -20,17 +20,13 @@ pub(super) fn resolve(
 ) -> Result<WorldSettings, SourceError> {
     let profile = match &section.profile {
         None => Profile::default(),
-        Some(name) => Profile::ALL
-            .into_iter()
-            .find(|p| p.name() == name.get_ref())
-            .ok_or_else(|| {
-                let names: Vec<&str> = Profile::ALL.iter().map(|p| p.name()).collect();
-                source.error(
-                    name,
-                    "world.profile",
-                    format!("must be one of: {}", names.join(", ")),
-                )
-            })?,
+        Some(name) => Profile::named(name.get_ref()).ok_or_else(|| {
+            source.error(
+                name,
+                "world.profile",
+                format!("must be one of: {}", Profile::names()),
+            )
+        })?,
     };
     let mut settings = profile.settings();
     if let Some(name) = &section.grasp {
