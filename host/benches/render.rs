@@ -1,8 +1,9 @@
-//! The software renderer: the four first-person views at 224 × 224 and the top-down map, in the
-//! bundled apartment at its start pose.
+//! The software renderer: the four first-person views at 224 × 224, the top-down map, and the
+//! head camera's RGB-D capture at the `explore` skill's 160 × 120 (a perception observation's
+//! render), in the bundled apartment at its start pose.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use homie::render::{Marker, first_person_views, top_down};
+use homie::render::{Marker, capture, first_person_views, head_camera_model, top_down};
 use homie::scene;
 use homie::world::World;
 use homie_plugin_api::RobotSpec;
@@ -37,6 +38,10 @@ fn bench_render(c: &mut Criterion) {
     });
     group.bench_function("top_down", |b| {
         b.iter(|| top_down(black_box(&world), &markers))
+    });
+    let camera = head_camera_model(&world, 160, 120, 3);
+    group.bench_function("head_camera_capture_160x120", |b| {
+        b.iter(|| capture(black_box(&world), &camera))
     });
     group.finish();
 }

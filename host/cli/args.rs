@@ -176,9 +176,14 @@ pub(crate) struct BenchArgs {
     /// Only these actions (`go_to`, `pick`, `put`, `open`, `close`; repeatable; default all).
     #[arg(long = "action")]
     pub actions: Vec<String>,
-    /// The execution profile instead of the configuration's (`emmoe`, `realistic`).
+    /// The execution profile instead of the configuration's (`emmoe`, `realistic`,
+    /// `perception`).
     #[arg(long)]
     pub profile: Option<String>,
+    /// Bind an action to another skill than the configuration's, as `ACTION=SKILL` (a built-in
+    /// skill or a `[plugins.*]` entry; repeatable), e.g. `go_to=explore`.
+    #[arg(long = "skill", value_name = "ACTION=SKILL")]
+    pub skills: Vec<String>,
     /// Run directory (default: `<experiment.output>/<experiment.name>-skills`).
     #[arg(long)]
     pub out: Option<PathBuf>,

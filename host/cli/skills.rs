@@ -5,8 +5,22 @@ use crate::error::CliError;
 use homie::experiment::Experiment;
 use homie::skillbench::{BENCH_ACTIONS, BenchOptions, action_key, render, run_bench};
 use homie::world::Profile;
-use homie_plugin_api::GraspModel;
+use homie_plugin_api::{GraspModel, ObservationMode};
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// The benchmarked action called `name` (`go_to`, …), or an error naming `option`.
+fn bench_action(option: &str, name: &str) -> Result<homie_plugin_api::Action, CliError> {
+    BENCH_ACTIONS
+        .into_iter()
+        .find(|a| action_key(*a) == name)
+        .ok_or_else(|| {
+            let known: Vec<String> = BENCH_ACTIONS.into_iter().map(action_key).collect();
+            CliError::Input(format!(
+                "{option}: unknown action (known: {})",
+                known.join(", ")
+            ))
+        })
+}
 
 /// Runs the benchmark and returns the report to print.
 pub(crate) fn bench(args: BenchArgs) -> Result<String, CliError> {
@@ -20,18 +34,21 @@ pub(crate) fn bench(args: BenchArgs) -> Result<String, CliError> {
         })?;
         experiment.config = experiment.config.with_profile(profile);
     }
+    for binding in &args.skills {
+        let (action, skill) = binding.split_once('=').ok_or_else(|| {
+            CliError::Input("--skill: must be ACTION=SKILL, e.g. go_to=explore".to_string())
+        })?;
+        let action = bench_action("--skill", action)?;
+        experiment.config = experiment.config.with_skill(action, skill).ok_or_else(|| {
+            CliError::Input(format!(
+                "--skill: unknown skill (built-in skills: {}; or name a [plugins.*] entry)",
+                homie_skills::SKILL_NAMES.join(", ")
+            ))
+        })?;
+    }
     let mut actions = Vec::new();
     for name in &args.actions {
-        let action = BENCH_ACTIONS
-            .into_iter()
-            .find(|a| action_key(*a) == *name)
-            .ok_or_else(|| {
-                let known: Vec<String> = BENCH_ACTIONS.into_iter().map(action_key).collect();
-                CliError::Input(format!(
-                    "--action: unknown action (known: {})",
-                    known.join(", ")
-                ))
-            })?;
+        let action = bench_action("--action", name)?;
         if !actions.contains(&action) {
             actions.push(action);
         }
@@ -82,9 +99,22 @@ pub(crate) fn bench(args: BenchArgs) -> Result<String, CliError> {
     } else {
         "noise"
     };
+    let observation = report.world.observation.name();
+    let mut notes = String::new();
+    if report.world.observation == ObservationMode::Perception {
+        for action in &report.actions {
+            if action.observation == ObservationMode::Privileged {
+                notes.push_str(&format!(
+                    "note: {} does not take the perception observation: it ran on privileged \
+                     state\n",
+                    action.skill
+                ));
+            }
+        }
+    }
     Ok(format!(
-        "\nskill benchmark: episode set v{}, {} episodes per action, seed {}, {grasp} grasp, \
-         {noise}\n\n{}\nrun directory: {}  ({episodes} episodes in {seconds:.1} s: {:.1} \
+        "\nskill benchmark: episode set v{}, {} episodes per action, seed {}, {observation}, \
+         {grasp} grasp, {noise}\n\n{}{notes}\nrun directory: {}  ({episodes} episodes in {seconds:.1} s: {:.1} \
          episodes/s)\n",
         report.version,
         report.per_action,

@@ -15,6 +15,12 @@ that a plugin is a few lines::
 * Planners: :func:`run_planner` with a ``plan(request) -> dict | str`` function.
 * Skills: :func:`run_skill` with an object having ``begin(request)``, ``step(observation)`` and
   optionally ``end()``; :func:`command` builds a step's answer.
+* Perception (API 0.4): ``run_skill(..., perception=True, camera={"width": W, "height": H,
+  "every_ticks": N})`` declares a skill that works without privileged state and asks for the head
+  camera. Its frames arrive base64-encoded in ``observation["camera"]``: :func:`decode_rgb`,
+  :func:`decode_depth`, :func:`rgb_at` and :func:`depth_at` read them, :func:`back_project`
+  turns a pixel and its depth into a base-frame point through the request's ``camera`` model,
+  and :func:`detection_center` gives the centre of the detector's box.
 
 Requests and results are the JSON (serde) forms of the Rust types in ``homie-plugin-api``: plain
 dicts, lists, strings and numbers. While a plugin runs, ``sys.stdout`` is redirected to stderr, so
@@ -34,7 +40,11 @@ little-endian length, then the JSON bytes), chosen by ``--framing lines|length``
 line or else the ``HOMIE_FRAMING`` environment variable (which the host always sets).
 """
 
+import array
+import base64
+import binascii
 import json
+import math
 import os
 import struct
 import sys
@@ -44,11 +54,12 @@ __all__ = [
     "API_VERSION", "PROTOCOL", "PROTOCOL_VERSION", "OLDEST_PROTOCOL_VERSION", "ACTIONS", "ARITY",
     "PluginError", "InvalidRequest", "Internal", "Exhausted", "run_planner", "run_skill",
     "command", "answer", "subtask_text", "parse_action", "log", "framing_from_args",
-    "read_message", "write_message",
+    "read_message", "write_message", "decode_rgb", "decode_depth", "rgb_at", "depth_at",
+    "back_project", "detection_center",
 ]
 
 #: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
-API_VERSION = {"major": 0, "minor": 3}
+API_VERSION = {"major": 0, "minor": 4}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
 #: The newest protocol version spoken here, sent in ``hello`` to a host that speaks it.
@@ -337,19 +348,31 @@ def run_planner(plan, *, name, version="0.1.0", privileged=False, goal_informed=
     return _serve("planner", info, {"begin_trial": begin_handler, "plan": plan_handler})
 
 
-def run_skill(skill, *, name, actions, version="0.1.0"):
+def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera=None):
     """Serves a skill until the host closes stdin.
 
     ``skill.begin(request)`` gets a ``SkillRequest`` dict at the start of each attempt;
     ``skill.step(observation)`` gets a ``SkillObservation`` dict each control tick and returns a
     ``SkillCommand`` dict (see :func:`command`); ``skill.end()``, if defined, ends the attempt.
     ``actions`` lists the actions it implements (``["Go to"]``; spelling as :func:`parse_action`).
+
+    API 0.4: ``perception=True`` declares that the skill works under the perception observation
+    (no target pose, no map; the host then may give it that observation, and says which in
+    ``request["observation"]``). ``camera`` asks for the head camera: a dict
+    ``{"width": W, "height": H, "every_ticks": N}`` (16 to 640 pixels a side, at most 640 × 480
+    pixels, a frame every 1 to 30 ticks); the granted model comes in ``request["camera"]`` and
+    the frames in ``observation["camera"]``. Either goes into the skill's info only when set.
     """
     canonical = []
     for action in actions:
         if parse_action(action) is None:
             raise ValueError("unknown action %r (expected one of %s)" % (action, ", ".join(ACTIONS)))
         canonical.append(parse_action(action))
+    if camera is not None:
+        if not isinstance(camera, dict) or set(camera) != {"width", "height", "every_ticks"}:
+            raise ValueError("camera must be a dict with width, height and every_ticks: %r"
+                             % (camera,))
+        camera = {key: int(camera[key]) for key in ("width", "height", "every_ticks")}
 
     def step_handler(observation):
         result = skill.step(observation)
@@ -368,4 +391,100 @@ def run_skill(skill, *, name, actions, version="0.1.0"):
 
     info = {"name": name, "version": version, "api_version": dict(API_VERSION),
             "actions": canonical}
+    if perception:
+        info["perception"] = True
+    if camera is not None:
+        info["camera"] = camera
     return _serve("skill", info, {"begin": begin_handler, "step": step_handler, "end": end_handler})
+
+
+def _frame_bytes(frame, key, per_pixel):
+    """The decoded ``frame[key]`` image, checked against the frame's size."""
+    try:
+        data = base64.b64decode(frame[key], validate=True)
+    except (binascii.Error, TypeError) as error:
+        raise ValueError("camera frame %s is not base64: %s" % (key, error)) from None
+    expected = int(frame["width"]) * int(frame["height"]) * per_pixel
+    if len(data) != expected:
+        raise ValueError("camera frame %s has %d bytes, %d × %d pixels need %d"
+                         % (key, len(data), frame["width"], frame["height"], expected))
+    return data
+
+
+def decode_rgb(frame):
+    """The colour image of a camera frame (``observation["camera"]``) as ``bytes``: R, G, B per
+    pixel, row-major, top row first, so pixel ``(x, y)`` starts at ``3 * (y * width + x)``.
+    Raises ``ValueError`` when the data is not base64 or not ``width * height * 3`` bytes."""
+    return _frame_bytes(frame, "rgb", 3)
+
+
+def decode_depth(frame):
+    """The depth image of a camera frame as an ``array('f')`` of ``width * height`` floats,
+    row-major, top row first (index ``y * width + x``): metres along the optical axis, ``0.0``
+    where nothing lies within the camera's ``max_depth``. Raises ``ValueError`` when the data is
+    not base64 or not ``width * height * 4`` bytes."""
+    data = _frame_bytes(frame, "depth", 4)
+    depth = array.array("f")
+    if depth.itemsize != 4:  # pragma: no cover (every platform Python runs on has 4-byte floats)
+        return array.array("d", (v for (v,) in struct.iter_unpack("<f", data)))
+    depth.frombytes(data)
+    if sys.byteorder != "little":
+        depth.byteswap()
+    return depth
+
+
+def _pixel_bytes(frame, key, per_pixel, x, y):
+    """The ``per_pixel`` bytes of pixel ``(x, y)`` of ``frame[key]``, decoding only the base64
+    characters that hold them; ``None`` outside the image."""
+    width, height = int(frame["width"]), int(frame["height"])
+    if not (0 <= x < width and 0 <= y < height):
+        return None
+    text = frame[key]
+    total = width * height * per_pixel
+    if not isinstance(text, str) or len(text) != 4 * ((total + 2) // 3):
+        raise ValueError("camera frame %s does not hold %d × %d pixels" % (key, width, height))
+    at = (y * width + x) * per_pixel
+    first, last = at // 3, (at + per_pixel + 2) // 3  # the base64 groups holding those bytes
+    try:
+        chunk = base64.b64decode(text[4 * first:4 * last], validate=True)
+    except binascii.Error as error:
+        raise ValueError("camera frame %s is not base64: %s" % (key, error)) from None
+    skip = at - 3 * first
+    return chunk[skip:skip + per_pixel]
+
+
+def rgb_at(frame, x, y):
+    """Colour ``(r, g, b)`` of pixel ``(x, y)`` of a camera frame (``None`` outside the image),
+    decoding only that pixel: for a few look-ups; use :func:`decode_rgb` for many."""
+    pixel = _pixel_bytes(frame, "rgb", 3, int(x), int(y))
+    return None if pixel is None else tuple(pixel)
+
+
+def depth_at(frame, x, y):
+    """Depth of pixel ``(x, y)`` of a camera frame, m (``0.0``: nothing within range; ``None``
+    outside the image), decoding only that pixel: for a few look-ups; use :func:`decode_depth`
+    for many."""
+    pixel = _pixel_bytes(frame, "depth", 4, int(x), int(y))
+    return None if pixel is None else struct.unpack("<f", pixel)[0]
+
+
+def back_project(camera, u, v, depth):
+    """The point seen at pixel ``(u, v)`` at ``depth`` (m along the optical axis), as
+    ``[x, y, z]`` in the base frame (x forward, y left, z up), through ``camera``: the granted
+    pinhole model in ``request["camera"]`` (``fx``, ``fy``, ``cx``, ``cy``, ``mount``,
+    ``pitch_down``). Pixel centres lie at ``i + 0.5``. The twin of ``CameraModel::base_point``.
+    """
+    right = (u - camera["cx"]) / camera["fx"] * depth
+    down = (v - camera["cy"]) / camera["fy"] * depth
+    s, c = math.sin(camera["pitch_down"]), math.cos(camera["pitch_down"])
+    forward = depth * c - down * s
+    up = -depth * s - down * c
+    mount = camera["mount"]
+    return [mount[0] + forward, mount[1] - right, mount[2] + up]
+
+
+def detection_center(detection):
+    """Centre ``[x, y]`` of a detection's ``bbox`` (``[x_min, y_min, x_max, y_max]``, inclusive),
+    pixels, with pixel centres at ``i + 0.5`` (the twin of ``Detection::center``)."""
+    x0, y0, x1, y1 = detection["bbox"]
+    return [(x0 + x1 + 1) / 2.0, (y0 + y1 + 1) / 2.0]

@@ -5,7 +5,9 @@ written here independently of homie_plugin). Run:
 ``cd plugin-api/python && python3 -m unittest -v test_homie_plugin``.
 """
 
+import base64
 import json
+import math
 import os
 import queue
 import re
@@ -192,6 +194,64 @@ class HelperTest(unittest.TestCase):
         self.assertEqual(homie_plugin.parse_action(" go_TO "), "Go to")
         self.assertIsNone(homie_plugin.parse_action("jump"))
 
+    def test_camera_frames_decode(self):
+        depths = [0.5, 1.0, 1.5, 2.0, 0.0, 8.25]  # 3 × 2 pixels, exact in f32
+        rgb = bytes(range(18))
+        frame = {"width": 3, "height": 2, "rgb": base64.b64encode(rgb).decode(),
+                 "depth": base64.b64encode(struct.pack("<6f", *depths)).decode()}
+        self.assertEqual(homie_plugin.decode_rgb(frame), rgb)
+        self.assertEqual(list(homie_plugin.decode_depth(frame)), depths)
+        for y in range(2):
+            for x in range(3):
+                self.assertEqual(homie_plugin.depth_at(frame, x, y), depths[y * 3 + x])
+                at = 3 * (y * 3 + x)
+                self.assertEqual(homie_plugin.rgb_at(frame, x, y), tuple(rgb[at:at + 3]))
+        for x, y in ((3, 0), (0, 2), (-1, 0)):
+            self.assertIsNone(homie_plugin.depth_at(frame, x, y))
+            self.assertIsNone(homie_plugin.rgb_at(frame, x, y))
+        # The Rust test's frame (perception.rs, raw_bytes_travel_as_base64).
+        rust = {"width": 1, "height": 1, "rgb": "/wAH", "depth": "AADAPw=="}
+        self.assertEqual(list(homie_plugin.decode_depth(rust)), [1.5])
+        self.assertEqual(homie_plugin.depth_at(rust, 0, 0), 1.5)
+        self.assertEqual(homie_plugin.rgb_at(rust, 0, 0), (255, 0, 7))
+
+    def test_malformed_frames_raise(self):
+        short = {"width": 2, "height": 1, "rgb": "/wAH", "depth": "AADAPw=="}
+        for decode in (homie_plugin.decode_rgb, homie_plugin.decode_depth):
+            with self.assertRaises(ValueError):
+                decode(short)
+            with self.assertRaises(ValueError):
+                decode({"width": 1, "height": 1, "rgb": "not base64!", "depth": "not base64!"})
+        with self.assertRaises(ValueError):
+            homie_plugin.depth_at(short, 0, 0)
+
+    def test_back_project_matches_the_rust_model(self):
+        # perception.rs, a_pixel_back_projects_through_the_mounting.
+        camera = {"width": 100, "height": 100, "every_ticks": 1, "fx": 50.0, "fy": 50.0,
+                  "cx": 50.0, "cy": 50.0, "mount": [0.1, 0.0, 1.0], "pitch_down": 0.0,
+                  "max_depth": 8.0}
+        centre = homie_plugin.back_project(camera, 50.0, 50.0, 2.0)
+        for got, want in zip(centre, [2.1, 0.0, 1.0]):
+            self.assertAlmostEqual(got, want, places=12)
+        self.assertAlmostEqual(homie_plugin.back_project(camera, 100.0, 50.0, 2.0)[1], -2.0,
+                               places=12)
+        self.assertAlmostEqual(homie_plugin.back_project(camera, 50.0, 100.0, 2.0)[2], -1.0,
+                               places=12)
+        floor = homie_plugin.back_project(dict(camera, pitch_down=math.pi / 2), 50.0, 50.0, 1.0)
+        self.assertAlmostEqual(floor[0], 0.1, places=12)
+        self.assertAlmostEqual(floor[2], 0.0, places=12)
+
+    def test_detection_center(self):
+        self.assertEqual(homie_plugin.detection_center({"bbox": [10, 20, 19, 39], "score": 0.9}),
+                         [15.0, 30.0])
+        self.assertEqual(homie_plugin.detection_center({"bbox": [4, 4, 4, 4], "score": 1.0}),
+                         [4.5, 4.5])
+
+    def test_run_skill_checks_its_camera(self):
+        for camera in ({"width": 160}, [160, 120, 3]):
+            with self.assertRaises(ValueError):
+                homie_plugin.run_skill(object(), name="x", actions=["Go to"], camera=camera)
+
     def test_framing_choice(self):
         choose = homie_plugin.framing_from_args
         self.assertEqual(choose([], {}), "lines")
@@ -221,6 +281,15 @@ class ProtocolTest(PluginTest):
         self.assertEqual(hello["kind"], "skill")
         self.assertEqual(hello["info"], {"name": "py-go-to", "version": "0.1.0",
                                          "api_version": homie_plugin.API_VERSION, "actions": ["Go to"]})
+        self.assertEqual(plugin.close(), 0)
+
+    def test_perception_skill_hello(self):
+        plugin = self.spawn(os.path.join(EXAMPLES, "perception_go_to_skill.py"))
+        self.assertEqual(plugin.result("hello", HELLO)["info"],
+                         {"name": "perception-go-to", "version": "0.1.0",
+                          "api_version": homie_plugin.API_VERSION, "actions": ["Go to"],
+                          "perception": True,
+                          "camera": {"width": 160, "height": 120, "every_ticks": 3}})
         self.assertEqual(plugin.close(), 0)
 
     def test_exceptions_become_errors_and_serving_goes_on(self):

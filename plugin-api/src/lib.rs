@@ -18,6 +18,7 @@ pub mod digest;
 pub mod error;
 pub mod ffi;
 pub mod kinematics;
+pub mod perception;
 pub mod planner;
 pub mod protocol;
 pub mod remote;
@@ -31,6 +32,9 @@ pub mod wasm_guest;
 pub use action::{Action, Subtask, SubtaskParseError};
 pub use error::{ErrorKind, PluginError};
 pub use kinematics::{ArmSpec, GripperSpec, RobotSpec};
+pub use perception::{
+    CameraFrame, CameraModel, CameraRequest, Detection, ObservationMode, RawBytes,
+};
 pub use planner::{
     Goal, GoalKind, HistoryEntry, ModelInfo, Observation, OpenState, PlanRequest, PlanResponse,
     Planner, PlannerInfo, Prompt, Relation, SeenObject, Support, TrialStart, Usage, View,
@@ -72,8 +76,11 @@ impl std::fmt::Display for ApiVersion {
 /// ([`PlannerInfo::goal_informed`], [`TrialStart::goals`]), the floor plan
 /// ([`TrialStart::rooms`]) and whether a container surface is closed ([`Surface::closed`]); 0.3
 /// added first-person images ([`PlanRequest::images`]) and answers that report their usage or
-/// their truncation ([`PlanResponse::usage`], [`PlanResponse::truncated`]).
-pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 3 };
+/// their truncation ([`PlanResponse::usage`], [`PlanResponse::truncated`]); 0.4 added the
+/// perception observation ([`SkillInfo::perception`], [`SkillRequest::observation`]), the head
+/// camera ([`SkillInfo::camera`], [`SkillObservation::camera`]) and the detector
+/// ([`SkillObservation::detection`]): the [`perception`] module.
+pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 4 };
 
 /// Rate at which skills are stepped, in Hz.
 pub const CONTROL_HZ: u32 = 30;

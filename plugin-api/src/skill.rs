@@ -7,6 +7,7 @@
 //! from the physical world, never from the skill's word.
 
 use crate::kinematics::{ARM_DOF, RobotSpec};
+use crate::perception::{CameraFrame, CameraModel, CameraRequest, Detection, ObservationMode};
 use crate::{Action, ApiVersion, PluginError};
 use serde::{Deserialize, Serialize};
 
@@ -21,6 +22,30 @@ pub struct SkillInfo {
     pub api_version: ApiVersion,
     /// The actions it implements.
     pub actions: Vec<Action>,
+    /// Whether it can work under [`ObservationMode::Perception`] (no target pose, no map).
+    /// Absent (false) in plugins before API 0.4: the host gives such a skill the privileged
+    /// observation whatever the setting, and records that it did.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub perception: bool,
+    /// The head camera it wants, if any (API 0.4): frames arrive in
+    /// [`SkillObservation::camera`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraRequest>,
+}
+
+impl SkillInfo {
+    /// A skill of this API version for `actions` that takes the privileged observation and no
+    /// camera.
+    pub fn new(name: impl Into<String>, version: impl Into<String>, actions: Vec<Action>) -> Self {
+        SkillInfo {
+            name: name.into(),
+            version: version.into(),
+            api_version: crate::API_VERSION,
+            actions,
+            perception: false,
+            camera: None,
+        }
+    }
 }
 
 /// What kind of thing a target is.
@@ -196,6 +221,14 @@ pub struct SkillRequest {
     /// How the world grasps (absent: magic, as before this field existed).
     #[serde(default)]
     pub grasp: GraspModel,
+    /// What this attempt observes (API 0.4; absent: privileged). Under
+    /// [`ObservationMode::Perception`], `target` and `place` carry only `id`, `name` and `kind`
+    /// (every pose zero, no joint, no surfaces, no support) and `map` is empty (0 × 0).
+    #[serde(default, skip_serializing_if = "ObservationMode::is_privileged")]
+    pub observation: ObservationMode,
+    /// The camera granted for the skill's [`SkillInfo::camera`] request (API 0.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraModel>,
 }
 
 /// State of the gripper.
@@ -235,7 +268,8 @@ impl GraspRefusal {
     }
 }
 
-/// Per-tick state of the target.
+/// Per-tick state of the target (all zero, every option absent, under
+/// [`ObservationMode::Perception`]).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TargetState {
     /// Centre of its bounding box, world frame.
@@ -282,6 +316,13 @@ pub struct SkillObservation {
     pub place: Option<TargetState>,
     /// Laser scan.
     pub lidar: Lidar,
+    /// The head camera's frame, on the ticks the granted [`CameraModel`] delivers one (API 0.4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraFrame>,
+    /// Under perception, with each frame: the detector's box around the target in it, if it
+    /// reports one (it misses, and sometimes reports a box around something else).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detection: Option<Detection>,
 }
 
 /// An arm command.

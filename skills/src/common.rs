@@ -13,6 +13,8 @@ pub(crate) fn info(name: &str, actions: Vec<Action>) -> SkillInfo {
         version: env!("CARGO_PKG_VERSION").to_string(),
         api_version: API_VERSION,
         actions,
+        perception: false,
+        camera: None,
     }
 }
 

@@ -1,13 +1,16 @@
 //! # homie built-in skills
 //!
 //! Closed-loop low-level policies for homie, written against [`homie_plugin_api`] only, exactly
-//! as a third party would write them: `navigate`, `pick`, `put`, `open` and `close`.
+//! as a third party would write them: `navigate`, `pick`, `put`, `open` and `close` on the
+//! privileged observation, and `explore`, a Go to that finds its target with the camera, the
+//! lidar and the detector under the perception observation.
 //! They are stepped at the control rate and only return [`homie_plugin_api::SkillCommand`]s
 //! (base velocity, arm targets, gripper, status); the host integrates everything through physics.
 
 pub mod approach;
 pub mod astar;
 mod common;
+pub mod explore;
 pub mod follow;
 pub mod geom;
 pub mod grid;
@@ -20,6 +23,7 @@ pub mod pick;
 pub mod put;
 pub mod reposition;
 
+pub use explore::Explore;
 pub use navigate::Navigate;
 pub use open_close::OpenClose;
 pub use pick::Pick;
@@ -28,7 +32,7 @@ pub use put::Put;
 use homie_plugin_api::Skill;
 
 /// Names of the built-in skills, in registry order.
-pub const SKILL_NAMES: [&str; 5] = ["navigate", "pick", "put", "open", "close"];
+pub const SKILL_NAMES: [&str; 6] = ["navigate", "pick", "put", "open", "close", "explore"];
 
 /// One fresh instance of every built-in skill, in [`SKILL_NAMES`] order.
 pub fn builtin_skills() -> Vec<Box<dyn Skill>> {
@@ -39,7 +43,7 @@ pub fn builtin_skills() -> Vec<Box<dyn Skill>> {
 }
 
 /// A fresh instance of the built-in skill called `name` (`navigate`, `pick`, `put`, `open`,
-/// `close`), or `None` for an unknown name.
+/// `close`, `explore`), or `None` for an unknown name.
 pub fn builtin_skill(name: &str) -> Option<Box<dyn Skill>> {
     match name {
         "navigate" => Some(Box::new(Navigate::new())),
@@ -47,6 +51,7 @@ pub fn builtin_skill(name: &str) -> Option<Box<dyn Skill>> {
         "put" => Some(Box::new(Put::new())),
         "open" => Some(Box::new(OpenClose::open())),
         "close" => Some(Box::new(OpenClose::close())),
+        "explore" => Some(Box::new(Explore::new())),
         _ => None,
     }
 }
@@ -74,7 +79,8 @@ mod tests {
                 vec![Action::Pick],
                 vec![Action::Put],
                 vec![Action::Open],
-                vec![Action::Close]
+                vec![Action::Close],
+                vec![Action::GoTo],
             ]
         );
         for info in &infos {

@@ -40,6 +40,8 @@ impl Skill for Deliberate {
             version: "0".into(),
             api_version: API_VERSION,
             actions: vec![Action::Pick],
+            perception: false,
+            camera: None,
         }
     }
     fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {
@@ -73,6 +75,8 @@ fn sample() -> (SkillRequest, SkillObservation) {
         attempt: 1,
         seed: 1,
         grasp: homie_plugin_api::GraspModel::Magic,
+        observation: Default::default(),
+        camera: None,
     };
     (request, world.skill_observation(0, block, None))
 }

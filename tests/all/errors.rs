@@ -293,6 +293,8 @@ fn put_info(name: &str) -> SkillInfo {
         version: "0".to_string(),
         api_version: API_VERSION,
         actions: vec![Action::Put],
+        perception: false,
+        camera: None,
     }
 }
 

@@ -22,6 +22,8 @@ impl Skill for PanickingNavigate {
             version: "0".to_string(),
             api_version: API_VERSION,
             actions: vec![Action::GoTo],
+            perception: false,
+            camera: None,
         }
     }
     fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {

@@ -12,7 +12,7 @@ const TASKS: [&str; 10] = [
 ];
 
 /// sha256 over each journal's file name, a NUL byte and its bytes, in file-name order.
-const DIGEST: &str = "60b505352b2d4abe779e66fb452306983d0b26e4644cd6f345fc13a2c9966223";
+const DIGEST: &str = "be47477b8f612a731abbb5c8795e201823ba516cae08dcf65022875369c6c2df";
 
 #[test]
 fn the_default_experiment_keeps_its_journals_byte_for_byte() {

@@ -13,6 +13,7 @@ mod header;
 mod images;
 mod llm;
 mod native;
+mod perception;
 mod process;
 mod process_pick;
 mod replay;

@@ -1,29 +1,34 @@
 //! Per-tick call cost of one skill over every transport, on the same observation: the built-in
 //! pick skill as a trait object, and the same algorithm as a native library, a WebAssembly
-//! component and a process plugin (both framings).
+//! component and a process plugin (both framings); then the same with a perception observation
+//! (a 160 × 120 RGB-D frame and a detection), so the cost of carrying images shows per transport.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use homie::conformance::micro_scene;
+use homie::pipeline::sense::Sensing;
 use homie::plugins::native::{NativeConfig, NativeSkill};
 use homie::plugins::process::{Framing, ProcessConfig, ProcessSkill};
 use homie::world::World;
-use homie_plugin_api::{Action, RobotSpec, Skill, SkillObservation, SkillRequest};
+use homie_plugin_api::{Action, RobotSpec, Skill, SkillInfo, SkillObservation, SkillRequest};
 use std::sync::Arc;
 use std::time::Duration;
 
-fn sample() -> (SkillRequest, SkillObservation) {
+/// The micro-scene's world in `settings`, the base before the table, and its block.
+fn micro_world(settings: homie::world::WorldSettings) -> (World, homie::world::EntityId) {
     let scene = Arc::new(micro_scene().unwrap_or_else(|e| panic!("{e}")));
-    let mut world = World::new(
-        scene,
-        RobotSpec::default(),
-        [3.0, 3.45, std::f64::consts::FRAC_PI_2],
-    );
+    let start = [3.0, 3.45, std::f64::consts::FRAC_PI_2];
+    let world = World::with_settings(scene, RobotSpec::default(), start, settings, 1);
     let block = world
         .entities()
         .iter()
         .find(|e| e.name == "block")
         .map(|e| e.id)
         .unwrap_or_else(|| panic!("the micro-scene has a block"));
+    (world, block)
+}
+
+fn sample() -> (SkillRequest, SkillObservation) {
+    let (mut world, block) = micro_world(Default::default());
     let request = SkillRequest {
         action: Action::Pick,
         target: world.target_info(block),
@@ -34,8 +39,27 @@ fn sample() -> (SkillRequest, SkillObservation) {
         attempt: 1,
         seed: 1,
         grasp: homie_plugin_api::GraspModel::Magic,
+        observation: Default::default(),
+        camera: None,
     };
     (request, world.skill_observation(0, block, None))
+}
+
+/// The observation of [`sample`] as the perception setting delivers it on a camera tick: a
+/// 160 × 120 frame of the head camera (57.6 kB of colour, 76.8 kB of depth) and the detector's
+/// box.
+fn perception_sample() -> SkillObservation {
+    let (mut world, block) = micro_world(homie::world::Profile::Perception.settings());
+    let info = SkillInfo {
+        perception: true,
+        camera: Some(homie_skills::explore::CAMERA),
+        ..SkillInfo::new("bench", "1", vec![Action::Pick])
+    };
+    let sensing = Sensing::for_skill(&world, &info).unwrap_or_else(|e| panic!("{e}"));
+    let mut observation = sensing.observe(&mut world, 0, block, None);
+    // The pick algorithm needs the privileged target state to do its work.
+    observation.target = world.target_state(block);
+    observation
 }
 
 fn process(framing: Framing) -> ProcessSkill {
@@ -77,6 +101,13 @@ fn bench_step(c: &mut Criterion) {
     ];
     for (name, skill) in &mut skills {
         skill.begin(&request).unwrap_or_else(|e| panic!("{e}"));
+        group.bench_function(*name, |b| b.iter(|| skill.step(&observation)));
+    }
+    group.finish();
+    let observation = perception_sample();
+    assert!(observation.camera.is_some(), "a frame at tick 0");
+    let mut group = c.benchmark_group("skill_step_perception");
+    for (name, skill) in &mut skills {
         group.bench_function(*name, |b| b.iter(|| skill.step(&observation)));
     }
     group.finish();

@@ -261,6 +261,8 @@ mod tests {
                 version: "0.1.0".into(),
                 api_version: homie_plugin_api::API_VERSION,
                 actions: vec![homie_plugin_api::Action::Pick],
+                perception: false,
+                camera: None,
             }
         }
         fn begin(

@@ -223,6 +223,8 @@ fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObse
         attempt: 1,
         seed: 3,
         grasp: homie_plugin_api::GraspModel::Magic,
+        observation: Default::default(),
+        camera: None,
     };
     Some((request, world.skill_observation(0, target, place)))
 }

@@ -2,6 +2,7 @@
 //! or its execution attempt by attempt.
 
 use homie_metrics::ErrorCode;
+use homie_plugin_api::ObservationMode;
 use serde::{Deserialize, Serialize};
 
 /// Why a subtask was rejected before execution.
@@ -52,6 +53,10 @@ pub struct AttemptLog {
     /// through a door or drawer, something in the way), naming what was in the way.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refusal: Option<String>,
+    /// What the skill observed: absent for privileged; `perception` when it was told no pose
+    /// and no map.
+    #[serde(default, skip_serializing_if = "ObservationMode::is_privileged")]
+    pub observation: ObservationMode,
 }
 
 /// The result of executing a subtask.

@@ -4,6 +4,7 @@
 use super::checks::Grounded;
 use super::contained;
 use super::feedback::sentence;
+use super::sense::Sensing;
 use super::verify::{Baseline, SuccessCriteria, verify};
 use crate::journal::{AttemptEnd, AttemptLog, Execution};
 use crate::plugins::guarded;
@@ -107,6 +108,7 @@ pub fn execute_watched(
             feedback: Some(sentence(ErrorCode::E, verb, "")),
         };
     };
+    let sensing = guarded(|| skill.info()).and_then(|info| Sensing::for_skill(world, &info));
     let job = Job {
         skill_name,
         action,
@@ -115,6 +117,7 @@ pub fn execute_watched(
         limits,
         criteria,
         seed,
+        sensing,
     };
     let max_attempts = job.max_attempts();
     let mut execution = Execution {
@@ -160,6 +163,8 @@ struct Job<'a> {
     limits: &'a ExecutionLimits,
     criteria: SuccessCriteria,
     seed: u64,
+    /// How the skill senses, or why it cannot run (its info failed or asked too much).
+    sensing: Result<Sensing, String>,
 }
 
 impl Job<'_> {
@@ -182,9 +187,9 @@ impl Job<'_> {
         }
     }
 
-    /// The request that begins attempt `attempt`.
-    fn request(&self, world: &World, attempt: u32) -> SkillRequest {
-        SkillRequest {
+    /// The request that begins attempt `attempt`, as `sensing` lets the skill know it.
+    fn request(&self, world: &World, attempt: u32, sensing: &Sensing) -> SkillRequest {
+        let mut request = SkillRequest {
             action: self.action,
             target: world.told_target_info(self.target, false),
             place: self.place.map(|p| world.told_target_info(p, true)),
@@ -194,7 +199,11 @@ impl Job<'_> {
             attempt,
             seed: self.seed ^ u64::from(attempt).wrapping_mul(0x9E37_79B9_7F4A_7C15),
             grasp: world.settings().grasp,
-        }
+            observation: Default::default(),
+            camera: None,
+        };
+        sensing.restrict_request(&mut request);
+        request
     }
 }
 
@@ -210,7 +219,6 @@ fn run_attempt(
     let baseline = Baseline::of(world, job.target);
     let path_before = world.robot().path_length;
     world.begin_attempt();
-    let request = job.request(world, attempt);
     let mut log = AttemptLog {
         attempt,
         skill: job.skill_name.to_string(),
@@ -222,9 +230,15 @@ fn run_attempt(
         reset_ticks: 0,
         base_path: 0.0,
         refusal: None,
+        observation: Default::default(),
     };
-    match contained(|| skill.begin(&request)) {
-        Ok(()) => drive(world, skill, job, &mut log, watch),
+    let begun = job.sensing.clone().and_then(|sensing| {
+        log.observation = sensing.mode;
+        let request = job.request(world, attempt, &sensing);
+        contained(|| skill.begin(&request)).map(|()| sensing)
+    });
+    match begun {
+        Ok(sensing) => drive(world, skill, job, &sensing, &mut log, watch),
         Err(reason) => {
             log.end = AttemptEnd::PluginError;
             log.reason = Some(reason);
@@ -267,12 +281,13 @@ fn drive(
     world: &mut World,
     skill: &mut dyn Skill,
     job: &Job<'_>,
+    sensing: &Sensing,
     log: &mut AttemptLog,
     watch: &mut dyn FnMut(&World, &CommandReport),
 ) {
     let budget = job.budget();
     for tick in 0..budget {
-        let observation = world.skill_observation(tick, job.target, job.place);
+        let observation = sensing.observe(world, tick, job.target, job.place);
         let command = match contained(|| skill.step(&observation)) {
             Ok(command) => command,
             Err(reason) => {

@@ -1,13 +1,15 @@
 //! The error-detection pipeline of EMMOE, one stage a module: asking the planner and parsing its
 //! answer ([`ask`]), the pre-execution checks ([`checks`]), execution with retries
-//! ([`execute`]), the host's physical verdict ([`verify`]), and the feedback sentences
-//! ([`feedback`]). What each stage decides is recorded in the journal's types
-//! ([`crate::journal`]); the trial ([`crate::trial`]) runs the stages in order.
+//! ([`execute`]) and what the skill senses meanwhile ([`sense`]), the host's physical verdict
+//! ([`verify`]), and the feedback sentences ([`feedback`]). What each stage decides is recorded
+//! in the journal's types ([`crate::journal`]); the trial ([`crate::trial`]) runs the stages in
+//! order.
 
 pub mod ask;
 pub mod checks;
 pub mod execute;
 pub mod feedback;
+pub mod sense;
 pub mod verify;
 
 use crate::plugins::guarded;

@@ -1,8 +1,8 @@
 //! Scene geometry as triangles: every collider tessellated (unit meshes built once, scaled per
 //! collider), placed at its current pose, with a flat colour lit by a fixed light.
 
-use crate::world::World;
 use crate::world::scenery::{SceneryKind, SceneryPiece};
+use crate::world::{EntityId, World};
 use rapier3d::parry::shape::{Ball, Cuboid, Cylinder, Shape};
 use rapier3d::prelude::Vector;
 use std::sync::LazyLock;
@@ -91,6 +91,8 @@ pub(crate) struct Triangle {
     pub normal: Vector,
     /// Its colour.
     pub surface: Surface,
+    /// The entity it belongs to (none for walls and the floor).
+    pub entity: Option<EntityId>,
 }
 
 /// Colours of the scene's entities, by entity id.
@@ -132,25 +134,27 @@ pub(crate) fn brightness(normal: Vector) -> f32 {
 pub(crate) fn world_triangles(world: &World, palette: &Palette) -> Vec<Triangle> {
     let mut triangles = Vec::with_capacity(4096);
     for piece in world.scenery() {
-        let color = match piece.kind {
+        let (color, entity) = match piece.kind {
             SceneryKind::Robot => continue,
-            SceneryKind::Floor => None,
-            SceneryKind::Wall => Some(palette.wall),
-            SceneryKind::Entity(id) => Some(
-                palette
-                    .entities
-                    .get(id.0 as usize)
-                    .copied()
-                    .unwrap_or(UNKNOWN),
-            ),
+            SceneryKind::Floor => (None, None),
+            SceneryKind::Wall => (Some(palette.wall), None),
+            SceneryKind::Entity(id) => {
+                let color = palette.entities.get(id.0 as usize).copied();
+                (Some(color.unwrap_or(UNKNOWN)), Some(id))
+            }
         };
-        push_piece(&piece, color, &mut triangles);
+        push_piece(&piece, color, entity, &mut triangles);
     }
     triangles
 }
 
-/// Tessellates one collider into `out`; `color` none for the floor.
-fn push_piece(piece: &SceneryPiece<'_>, color: Option<[u8; 3]>, out: &mut Vec<Triangle>) {
+/// Tessellates one collider of `entity` into `out`; `color` none for the floor.
+fn push_piece(
+    piece: &SceneryPiece<'_>,
+    color: Option<[u8; 3]>,
+    entity: Option<EntityId>,
+    out: &mut Vec<Triangle>,
+) {
     let (mesh, scale, offset) = local_mesh(piece.shape);
     let placed: Vec<Vector> = mesh
         .vertices
@@ -171,7 +175,12 @@ fn push_piece(piece: &SceneryPiece<'_>, color: Option<[u8; 3]>, out: &mut Vec<Tr
             None => Surface::Floor(shade),
             Some(c) => Surface::Solid(c.map(|x| f32::from(x) * shade)),
         };
-        out.push(Triangle { v, normal, surface });
+        out.push(Triangle {
+            v,
+            normal,
+            surface,
+            entity,
+        });
     }
 }
 

@@ -7,9 +7,12 @@
 //!   walls, floor (1 m checker), furniture with its doors and drawers, objects and the held
 //!   object in their scene colours, shaded by face normal and fading into the background over
 //!   the camera's 8 m sight range. The robot's own body is not drawn.
+//! - [`capture`]: the head camera as a skill's sensor, at the size the skill asked for: colour,
+//!   depth along the optical axis, and the pixels of every entity it shows.
 //! - [`top_down`]: rooms, walls, furniture footprints, objects, the base's trail, start and final
 //!   pose, and numbered [`Marker`]s.
 
+mod camera;
 mod mesh;
 mod picture;
 mod raster;
@@ -17,6 +20,7 @@ mod text;
 mod top_down;
 mod views;
 
+pub use camera::{Capture, SeenBox, capture, head_camera_model};
 pub use picture::{Picture, PngError};
 pub use top_down::{Marker, top_down};
 pub use views::first_person_views;

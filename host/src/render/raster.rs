@@ -10,7 +10,8 @@ pub(crate) const NEAR: f32 = 0.02;
 /// Marks a pixel no triangle covers.
 pub(crate) const EMPTY: u32 = u32::MAX;
 
-/// A pinhole camera with a 90° square field of view.
+/// A pinhole camera with a 90° horizontal field of view (the vertical one follows from the
+/// frame's aspect ratio).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Camera {
     /// Eye position.
@@ -49,10 +50,12 @@ impl Camera {
     }
 }
 
-/// The render targets of one square view: inverse depth and the index of the triangle seen.
+/// The render targets of one view: inverse depth and the index of the triangle seen.
 pub(crate) struct Frame {
-    /// Side, pixels.
-    pub size: u32,
+    /// Width, pixels.
+    pub width: u32,
+    /// Height, pixels.
+    pub height: u32,
     /// `1 / depth` of the nearest surface per pixel (0: none), row-major, top row first.
     pub inv_depth: Vec<f32>,
     /// Index of the triangle seen per pixel, [`EMPTY`] for none.
@@ -60,11 +63,17 @@ pub(crate) struct Frame {
 }
 
 impl Frame {
-    /// An empty frame of `size × size` pixels.
+    /// An empty square frame of `size × size` pixels.
     pub(super) fn new(size: u32) -> Frame {
-        let n = size as usize * size as usize;
+        Frame::sized(size, size)
+    }
+
+    /// An empty frame of `width × height` pixels.
+    pub(super) fn sized(width: u32, height: u32) -> Frame {
+        let n = width as usize * height as usize;
         Frame {
-            size,
+            width,
+            height,
             inv_depth: vec![0.0; n],
             triangle: vec![EMPTY; n],
         }
@@ -87,37 +96,39 @@ struct Projected {
 
 /// Draws every triangle into the frame with depth testing.
 pub(crate) fn rasterize(camera: &Camera, triangles: &[Triangle], frame: &mut Frame) {
+    let aspect = frame.height as f32 / frame.width.max(1) as f32;
     for (index, t) in triangles.iter().enumerate() {
         // Back faces: the eye is behind the triangle's plane.
         if (t.v[0] - camera.eye).dot(t.normal) >= 0.0 {
             continue;
         }
         let c = t.v.map(|p| camera.camera_coordinates(p));
-        if outside_frustum(&c, camera.far) {
+        if outside_frustum(&c, camera.far, aspect) {
             continue;
         }
         let id = index as u32;
         if c.iter().all(|p| p[2] >= NEAR) {
-            draw(frame, c.map(|p| project(p, frame.size)), id);
+            draw(frame, c.map(|p| project(p, frame)), id);
             continue;
         }
         let mut polygon = [[0.0; 3]; 4];
         let n = clip_near(&c, &mut polygon);
         for k in 1..n.saturating_sub(1) {
             let tri = [polygon[0], polygon[k], polygon[k + 1]];
-            draw(frame, tri.map(|p| project(p, frame.size)), id);
+            draw(frame, tri.map(|p| project(p, frame)), id);
         }
     }
 }
 
-/// Whether all three camera-space corners lie outside one plane of the view frustum.
-fn outside_frustum(c: &[[f32; 3]; 3], far: f32) -> bool {
+/// Whether all three camera-space corners lie outside one plane of the view frustum (`aspect`:
+/// height over width).
+fn outside_frustum(c: &[[f32; 3]; 3], far: f32, aspect: f32) -> bool {
     c.iter().all(|p| p[2] < NEAR)
         || c.iter().all(|p| p[2] > far)
         || c.iter().all(|p| p[0] > p[2])
         || c.iter().all(|p| -p[0] > p[2])
-        || c.iter().all(|p| p[1] > p[2])
-        || c.iter().all(|p| -p[1] > p[2])
+        || c.iter().all(|p| p[1] > p[2] * aspect)
+        || c.iter().all(|p| -p[1] > p[2] * aspect)
 }
 
 /// Clips a triangle to `depth >= NEAR` (Sutherland–Hodgman on one plane); writes the polygon's
@@ -141,13 +152,15 @@ fn clip_near(c: &[[f32; 3]; 3], out: &mut [[f32; 3]; 4]) -> usize {
     n
 }
 
-/// Perspective projection of a camera-space point (depth ≥ [`NEAR`]) to pixel coordinates.
-fn project(p: [f32; 3], size: u32) -> Projected {
-    let half = f64::from(size) / 2.0;
+/// Perspective projection of a camera-space point (depth ≥ [`NEAR`]) to pixel coordinates of
+/// `frame`: focal length half its width, principal point at its centre.
+fn project(p: [f32; 3], frame: &Frame) -> Projected {
+    let focal = f64::from(frame.width) / 2.0;
+    let aspect = f64::from(frame.height) / f64::from(frame.width.max(1));
     let w = 1.0 / f64::from(p[2]);
     Projected {
-        x: (1.0 + f64::from(p[0]) * w) * half,
-        y: (1.0 - f64::from(p[1]) * w) * half,
+        x: (1.0 + f64::from(p[0]) * w) * focal,
+        y: (aspect - f64::from(p[1]) * w) * focal,
         w,
     }
 }
@@ -200,16 +213,15 @@ fn draw(frame: &mut Frame, p: [Projected; 3], id: u32) {
         return;
     }
     let sign = area.signum();
-    let size = f64::from(frame.size);
     let min_x = p.iter().map(|q| q.x).fold(f64::INFINITY, f64::min);
     let max_x = p.iter().map(|q| q.x).fold(f64::NEG_INFINITY, f64::max);
     let min_y = p.iter().map(|q| q.y).fold(f64::INFINITY, f64::min);
     let max_y = p.iter().map(|q| q.y).fold(f64::NEG_INFINITY, f64::max);
     // Pixels whose centres (i + 0.5) lie within the bounding box.
     let x0 = (min_x - 0.5).ceil().max(0.0);
-    let x1 = (max_x - 0.5).floor().min(size - 1.0);
+    let x1 = (max_x - 0.5).floor().min(f64::from(frame.width) - 1.0);
     let y0 = (min_y - 0.5).ceil().max(0.0);
-    let y1 = (max_y - 0.5).floor().min(size - 1.0);
+    let y1 = (max_y - 0.5).floor().min(f64::from(frame.height) - 1.0);
     if !(x0 <= x1 && y0 <= y1) {
         return;
     }
@@ -222,7 +234,7 @@ fn draw(frame: &mut Frame, p: [Projected; 3], id: u32) {
     ];
     let inv_area = 1.0 / area.abs();
     let weights = [p[0].w * inv_area, p[1].w * inv_area, p[2].w * inv_area];
-    let side = frame.size as usize;
+    let side = frame.width as usize;
     for y in y0..=y1 {
         let py = y as f64 + 0.5;
         let row = y * side;
@@ -261,6 +273,7 @@ mod tests {
             v,
             normal,
             surface: Surface::Solid([255.0, 0.0, 0.0]),
+            entity: None,
         }
     }
 

@@ -7,6 +7,7 @@ use super::raster::{Camera, EMPTY, Frame, rasterize};
 use crate::world::World;
 use crate::world::geometry::vec3;
 use homie_plugin_api::ViewDirection;
+use rapier3d::prelude::Vector;
 
 /// Downward tilt of the head camera, rad: enough to see tabletops from a metre away.
 pub(crate) const PITCH_DOWN: f32 = 15.0 * std::f32::consts::PI / 180.0;
@@ -39,29 +40,39 @@ pub(crate) fn views_with(world: &World, size: u32, palette: &Palette) -> [Pictur
     })
 }
 
+/// The world-space direction (not unit; depth 1 along the optical axis) through the centre of
+/// pixel `(x, y)` of `frame`.
+pub(super) fn pixel_ray(camera: &Camera, frame: &Frame, x: usize, y: usize) -> Vector {
+    let step = 2.0 / frame.width.max(1) as f32;
+    let nx = (x as f32 + 0.5) * step - 1.0;
+    let ny = frame.height as f32 / frame.width.max(1) as f32 - (y as f32 + 0.5) * step;
+    camera.forward + nx * camera.right + ny * camera.up
+}
+
+/// The floor point seen along `ray` at depth `depth`.
+pub(super) fn seen_point(camera: &Camera, ray: Vector, depth: f32) -> Vector {
+    camera.eye + ray * depth
+}
+
 /// Turns a rasterized frame into a picture.
-fn shade(camera: &Camera, triangles: &[Triangle], frame: &Frame) -> Picture {
-    let size = frame.size;
-    let side = size as usize;
+pub(super) fn shade(camera: &Camera, triangles: &[Triangle], frame: &Frame) -> Picture {
+    let (width, height) = (frame.width as usize, frame.height as usize);
     let sky = SKY.map(f32::from);
     let floor = FLOOR.map(|tone| tone.map(f32::from));
-    let step = 2.0 / size as f32;
-    let mut rgb = vec![0; side * side * 3];
+    let mut rgb = vec![0; width * height * 3];
     // (`max(1)`: a 0 × 0 picture has no rows.)
-    for (y, row) in rgb.chunks_exact_mut((side * 3).max(1)).enumerate() {
-        let ny = 1.0 - (y as f32 + 0.5) * step;
+    for (y, row) in rgb.chunks_exact_mut((width * 3).max(1)).enumerate() {
         for (x, out) in row.chunks_exact_mut(3).enumerate() {
-            let nx = (x as f32 + 0.5) * step - 1.0;
-            let at = y * side + x;
+            let at = y * width + x;
             let id = frame.triangle[at];
             let color = match triangles.get(id as usize) {
                 Some(t) if id != EMPTY => {
                     let depth = 1.0 / frame.inv_depth[at];
-                    let ray = camera.forward + nx * camera.right + ny * camera.up;
+                    let ray = pixel_ray(camera, frame, x, y);
                     let base = match t.surface {
                         Surface::Solid(c) => c,
                         Surface::Floor(light) => {
-                            let p = camera.eye + ray * depth;
+                            let p = seen_point(camera, ray, depth);
                             let parity = (floor_i32(p.x) + floor_i32(p.y)) & 1;
                             floor[parity as usize].map(|c| c * light)
                         }
@@ -79,8 +90,8 @@ fn shade(camera: &Camera, triangles: &[Triangle], frame: &Frame) -> Picture {
         }
     }
     Picture {
-        width: size,
-        height: size,
+        width: frame.width,
+        height: frame.height,
         rgb,
     }
 }

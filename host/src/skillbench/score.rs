@@ -5,7 +5,7 @@
 use super::run::{EpisodeJournal, Measures, Outcome};
 use crate::journal::round4;
 use homie_metrics::Rate;
-use homie_plugin_api::Action;
+use homie_plugin_api::{Action, ObservationMode};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -17,6 +17,10 @@ pub struct ActionReport {
     pub action: Action,
     /// The skill that ran it.
     pub skill: String,
+    /// What the skill observed (absent: privileged): perception only when the setting asks
+    /// for it and the skill takes it.
+    #[serde(default, skip_serializing_if = "ObservationMode::is_privileged")]
+    pub observation: ObservationMode,
     /// Episodes that ran.
     pub episodes: u64,
     /// Episodes whose start could not be set up (in no rate).
@@ -124,9 +128,17 @@ pub fn score(journals: &[EpisodeJournal]) -> Vec<ActionReport> {
             }
             let groups =
                 |map: &BTreeMap<&str, Tally>| map.iter().map(|(name, t)| t.group(name)).collect();
+            let observation = of_action
+                .iter()
+                .find_map(|j| match &j.outcome {
+                    Outcome::Ran { execution, .. } => execution.attempts.first(),
+                    Outcome::Invalid { .. } => None,
+                })
+                .map_or(ObservationMode::Privileged, |a| a.observation);
             Some(ActionReport {
                 action,
                 skill: first.skill.clone(),
+                observation,
                 episodes: all.runs,
                 invalid: all.invalid,
                 success: Rate::of(all.successes, all.runs),
@@ -163,7 +175,10 @@ pub fn render(reports: &[ActionReport]) -> String {
     };
     for report in reports {
         let (sr, interval) = rate(&report.success);
-        let name = format!("{} ({})", report.action, report.skill);
+        let name = match report.observation {
+            ObservationMode::Privileged => format!("{} ({})", report.action, report.skill),
+            mode => format!("{} ({}, {})", report.action, report.skill, mode.name()),
+        };
         let _ = writeln!(
             out,
             "{name:<24} {:>5} {sr:>7} {interval:>15} {:>6} {:>7} {:>8} {:>8} {:>5}",

@@ -97,6 +97,11 @@ impl Fingers {
         }
     }
 
+    /// Whether `collider` is one of the pads (part of the robot, never of the scenery).
+    pub(crate) fn owns(&self, collider: ColliderHandle) -> bool {
+        self.pads.contains(&collider)
+    }
+
     /// The largest gap between the pads, m.
     pub(crate) fn max_opening(&self) -> f64 {
         self.spec.max_opening

@@ -118,6 +118,17 @@ impl World {
         self.robot.attempt_refusal = None;
     }
 
+    /// Whether an event of probability `p` happens, drawn from this world's seeded noise
+    /// stream (nothing is drawn when `p` is zero, so a noise-free world stays untouched).
+    pub fn draw_chance(&mut self, p: f64) -> bool {
+        self.noise.chance(p)
+    }
+
+    /// A uniform draw in `[0, 1)` from this world's seeded noise stream.
+    pub fn draw_uniform(&mut self) -> f64 {
+        self.noise.uniform()
+    }
+
     /// The last grasp the host refused since the attempt began, in words naming what was in
     /// the way (`the arm passes through a door or drawer (top_drawer)`).
     pub fn attempt_refusal(&self) -> Option<String> {

@@ -110,6 +110,16 @@ impl Noise {
         }
     }
 
+    /// Whether an event of probability `p` happens, drawing nothing when `p` is zero.
+    pub(crate) fn chance(&mut self, p: f64) -> bool {
+        p > 0.0 && self.rng.random::<f64>() < p
+    }
+
+    /// A uniform draw in `[0, 1)`.
+    pub(crate) fn uniform(&mut self) -> f64 {
+        self.rng.random::<f64>()
+    }
+
     /// Draws this attempt's errors and anchors the odometry at the true pose.
     pub(crate) fn begin_attempt(&mut self, pose: [f64; 3], revolute: [bool; ARM_DOF]) {
         let s = self.settings;
@@ -224,6 +234,7 @@ mod tests {
             lidar_dropout: 0.1,
             target_position: 0.02,
             target_yaw: 0.05,
+            ..NoiseSettings::default()
         }
     }
 

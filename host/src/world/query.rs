@@ -405,6 +405,8 @@ impl World {
             target: target_state,
             place,
             lidar,
+            camera: None,
+            detection: None,
         }
     }
 }

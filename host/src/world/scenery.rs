@@ -35,27 +35,33 @@ impl World {
     /// Every collider of the world with its shape, current pose and owner, in a fixed order.
     pub fn scenery(&self) -> impl Iterator<Item = SceneryPiece<'_>> + '_ {
         let robot = [self.robot.base_body, self.robot.gripper_body];
-        self.physics.colliders.iter().map(move |(_, collider)| {
-            let kind = if collider.parent().is_some_and(|p| robot.contains(&p)) {
-                SceneryKind::Robot
-            } else if collider.user_data != NO_ENTITY {
-                match u32::try_from(collider.user_data) {
-                    Ok(id) if (id as usize) < self.entities.len() => {
-                        SceneryKind::Entity(EntityId(id))
+        let hand = self.fingers.as_ref();
+        self.physics
+            .colliders
+            .iter()
+            .map(move |(handle, collider)| {
+                let of_robot = collider.parent().is_some_and(|p| robot.contains(&p))
+                    || hand.is_some_and(|f| f.owns(handle));
+                let kind = if of_robot {
+                    SceneryKind::Robot
+                } else if collider.user_data != NO_ENTITY {
+                    match u32::try_from(collider.user_data) {
+                        Ok(id) if (id as usize) < self.entities.len() => {
+                            SceneryKind::Entity(EntityId(id))
+                        }
+                        _ => SceneryKind::Wall,
                     }
-                    _ => SceneryKind::Wall,
+                } else if collider.collision_groups().memberships.contains(FLOOR) {
+                    SceneryKind::Floor
+                } else {
+                    SceneryKind::Wall
+                };
+                SceneryPiece {
+                    shape: collider.shape(),
+                    pose: *collider.position(),
+                    kind,
                 }
-            } else if collider.collision_groups().memberships.contains(FLOOR) {
-                SceneryKind::Floor
-            } else {
-                SceneryKind::Wall
-            };
-            SceneryPiece {
-                shape: collider.shape(),
-                pose: *collider.position(),
-                kind,
-            }
-        })
+            })
     }
 
     /// The scene's display colour of a piece of furniture or an object (none for rooms).

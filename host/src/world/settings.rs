@@ -2,7 +2,7 @@
 //! and sensors err. `[world]` in the configuration chooses a [`Profile`] and may override each
 //! field; docs/plugins.md documents every model with its distribution.
 
-use homie_plugin_api::GraspModel;
+use homie_plugin_api::{GraspModel, ObservationMode};
 use serde::{Deserialize, Serialize};
 
 /// A named execution setting: the defaults of every `[world]` field.
@@ -14,17 +14,21 @@ pub enum Profile {
     Emmoe,
     /// Noisy actuation and sensing, and a grasp held by two fingers' friction.
     Realistic,
+    /// `realistic` without privileged state: skills that can see find their targets with the
+    /// camera, the lidar and a detector that misses and errs.
+    Perception,
 }
 
 impl Profile {
     /// Every profile, in the order the documentation lists them.
-    pub const ALL: [Profile; 2] = [Profile::Emmoe, Profile::Realistic];
+    pub const ALL: [Profile; 3] = [Profile::Emmoe, Profile::Realistic, Profile::Perception];
 
     /// Its name in the configuration.
     pub fn name(self) -> &'static str {
         match self {
             Profile::Emmoe => "emmoe",
             Profile::Realistic => "realistic",
+            Profile::Perception => "perception",
         }
     }
 
@@ -44,23 +48,33 @@ impl Profile {
         match self {
             Profile::Emmoe => WorldSettings::default(),
             Profile::Realistic => WorldSettings {
+                observation: ObservationMode::Privileged,
                 grasp: GraspModel::Physical,
                 noise: NoiseSettings::REALISTIC,
+            },
+            Profile::Perception => WorldSettings {
+                observation: ObservationMode::Perception,
+                grasp: GraspModel::Physical,
+                noise: NoiseSettings::PERCEPTION,
             },
         }
     }
 }
 
-/// How a world grasps and errs.
+/// What skills observe, how a world grasps and how it errs.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct WorldSettings {
+    /// Privileged (target poses and the map) or perception (sensors only) for the skills that
+    /// can take it ([`SkillInfo::perception`](homie_plugin_api::SkillInfo::perception)).
+    #[serde(default, skip_serializing_if = "ObservationMode::is_privileged")]
+    pub observation: ObservationMode,
     /// Magic (a snap within the grasp radius) or physical (two fingers, held by friction).
     pub grasp: GraspModel,
     /// Actuation and sensing noise.
     pub noise: NoiseSettings,
 }
 
-/// The standard deviations (and one probability) of the noise models. Every draw comes from one
+/// The standard deviations (and three probabilities) of the noise models. Every draw comes from one
 /// generator seeded by the trial's seed, so a run stays byte-identical; a zero field draws
 /// nothing. All noise is Gaussian with mean zero unless stated.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -90,6 +104,14 @@ pub struct NoiseSettings {
     pub target_position: f64,
     /// Error of the target's (and the place's) yaw as the skill is told it, rad, per attempt.
     pub target_yaw: f64,
+    /// Probability that the detector reports nothing in a camera frame that shows the target,
+    /// in `[0, 1)`.
+    #[serde(default)]
+    pub detector_miss: f64,
+    /// Probability that the detector, in a frame where it does not see the target, reports the
+    /// box of another entity in view instead, in `[0, 1)`.
+    #[serde(default)]
+    pub detector_false_positive: f64,
 }
 
 /// Largest standard deviation a noise field accepts (a larger one makes every skill fail and
@@ -109,10 +131,24 @@ impl NoiseSettings {
         lidar_dropout: 0.01,
         target_position: 0.01,
         target_yaw: 0.02,
+        detector_miss: 0.0,
+        detector_false_positive: 0.0,
     };
 
+    /// The `perception` profile's noise: `realistic`'s, and a detector that misses the target
+    /// in one frame of ten and, in one of twenty without it, boxes something else.
+    pub const PERCEPTION: NoiseSettings = NoiseSettings {
+        detector_miss: 0.1,
+        detector_false_positive: 0.05,
+        ..NoiseSettings::REALISTIC
+    };
+
+    /// The fields that are probabilities in `[0, 1)` rather than standard deviations.
+    const PROBABILITIES: [&'static str; 3] =
+        ["lidar_dropout", "detector_miss", "detector_false_positive"];
+
     /// Every field with its configuration name.
-    pub fn fields(&self) -> [(&'static str, f64); 9] {
+    pub fn fields(&self) -> [(&'static str, f64); 11] {
         [
             ("base_velocity_scale", self.base_velocity_scale),
             ("base_heading_drift", self.base_heading_drift),
@@ -123,11 +159,13 @@ impl NoiseSettings {
             ("lidar_dropout", self.lidar_dropout),
             ("target_position", self.target_position),
             ("target_yaw", self.target_yaw),
+            ("detector_miss", self.detector_miss),
+            ("detector_false_positive", self.detector_false_positive),
         ]
     }
 
     /// Every field with its configuration name, to set.
-    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 9] {
+    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 11] {
         [
             ("base_velocity_scale", &mut self.base_velocity_scale),
             ("base_heading_drift", &mut self.base_heading_drift),
@@ -138,12 +176,14 @@ impl NoiseSettings {
             ("lidar_dropout", &mut self.lidar_dropout),
             ("target_position", &mut self.target_position),
             ("target_yaw", &mut self.target_yaw),
+            ("detector_miss", &mut self.detector_miss),
+            ("detector_false_positive", &mut self.detector_false_positive),
         ]
     }
 
     /// What field `name` must be when `value` is out of its range.
     pub fn problem(name: &str, value: f64) -> Option<&'static str> {
-        if name == "lidar_dropout" {
+        if NoiseSettings::PROBABILITIES.contains(&name) {
             (!(value.is_finite() && (0.0..1.0).contains(&value)))
                 .then_some("must be a probability in [0, 1)")
         } else {

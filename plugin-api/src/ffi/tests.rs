@@ -22,6 +22,8 @@ impl Skill for Echo {
             version: "1.2.3".into(),
             api_version: API_VERSION,
             actions: vec![Action::Pick, Action::GoTo],
+            perception: false,
+            camera: None,
         }
     }
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {

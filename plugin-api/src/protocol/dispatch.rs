@@ -154,6 +154,8 @@ mod tests {
                 version: "1".into(),
                 api_version: API_VERSION,
                 actions: vec![Action::Pick],
+                perception: false,
+                camera: None,
             }
         }
         fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {

@@ -146,6 +146,8 @@ impl Sim {
             attempt: 1,
             seed: 7,
             grasp: homie_plugin_api::GraspModel::Magic,
+            observation: Default::default(),
+            camera: None,
         })
     }
 
@@ -191,6 +193,8 @@ impl Sim {
             target: self.state_of(target),
             place: place.map(|p| self.state_of(p)),
             lidar: self.lidar(),
+            camera: None,
+            detection: None,
         }
     }
 }

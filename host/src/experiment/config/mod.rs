@@ -62,6 +62,7 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
     }
     let mut settings = trial_settings(source, &file)?;
     settings.world = world::resolve(source, &mut file.world)?;
+    file.skills.follow_observation(settings.world.observation);
     let mut plugins = BTreeMap::new();
     for (name, entry) in &file.plugins {
         let field = format!("plugins.{name}");
@@ -275,7 +276,19 @@ impl Config {
     pub fn with_profile(mut self, profile: crate::world::Profile) -> Config {
         self.settings.world = profile.settings();
         world::write_back(&mut self.file.world, profile, &self.settings.world);
+        self.file
+            .skills
+            .follow_observation(self.settings.world.observation);
         self
+    }
+
+    /// This configuration with `action` bound to the skill `name` (a built-in skill or a
+    /// `[plugins.*]` entry); `None` when there is no such skill or the action takes none.
+    pub fn with_skill(mut self, action: Action, name: &str) -> Option<Config> {
+        let known = homie_skills::SKILL_NAMES.contains(&name) || self.plugins.contains_key(name);
+        let slot = self.file.skills.slot_mut(action).filter(|_| known)?;
+        *slot = Spanned::new(1..1, name.to_string());
+        Some(self)
     }
 
     /// This configuration running `workers` trials at once (0: decided by the experiment).
@@ -289,6 +302,7 @@ impl Config {
 mod tests {
     use super::*;
     use crate::plugins::Transport;
+    use homie_plugin_api::ObservationMode;
     use std::time::Duration;
 
     fn write(dir: &Path, text: &str) -> PathBuf {
@@ -470,6 +484,17 @@ mod tests {
                 9,
                 "world.noise.arm_tracking",
             ),
+            ("[world]\nobservation = \"x-ray\"\n", 9, "world.observation"),
+            (
+                "[world.noise]\ndetector_miss = 1.0\n",
+                9,
+                "world.noise.detector_miss",
+            ),
+            (
+                "[world.noise]\ndetector_false_positive = -0.5\n",
+                9,
+                "world.noise.detector_false_positive",
+            ),
         ] {
             let text = format!("{MINIMAL}\n{section}");
             let err = load(&write(dir.path(), &text)).expect_err(section);
@@ -479,6 +504,37 @@ mod tests {
         let err = load(&write(dir.path(), &text)).expect_err("typo");
         assert_eq!(err.line, 9, "{err}");
         assert!(err.message.contains("lidar_rnage"), "{err}");
+    }
+
+    #[test]
+    fn perception_binds_go_to_to_explore_unless_the_file_names_a_skill() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let text = format!("{MINIMAL}\n[world]\nprofile = \"perception\"\n");
+        let config = load(&write(dir.path(), &text)).expect("perception config");
+        let world = config.settings().world;
+        assert_eq!(world.observation, ObservationMode::Perception);
+        assert!(world.noise.detector_miss > 0.0 && world.noise.detector_false_positive > 0.0);
+        assert_eq!(config.skill_bindings()[&Action::GoTo], "explore");
+        // Back to privileged: back to navigate.
+        let config = config.with_profile(crate::world::Profile::Emmoe);
+        assert_eq!(config.skill_bindings()[&Action::GoTo], "navigate");
+        // A skill the file names stays, whatever the profile.
+        let text = format!(
+            "{MINIMAL}\n[skills]\ngo_to = \"navigate\"\n[world]\nobservation = \"perception\"\n"
+        );
+        let config = load(&write(dir.path(), &text)).expect("config");
+        assert_eq!(config.skill_bindings()[&Action::GoTo], "navigate");
+        let config = config
+            .with_skill(Action::GoTo, "explore")
+            .expect("built-in");
+        assert_eq!(config.skill_bindings()[&Action::GoTo], "explore");
+        assert!(
+            config
+                .clone()
+                .with_skill(Action::GoTo, "teleport")
+                .is_none()
+        );
+        assert!(config.with_skill(Action::End, "explore").is_none());
     }
 
     #[test]

@@ -6,7 +6,7 @@
 use crate::plugins::entry::PluginTable;
 use crate::trial::TrialSettings;
 use homie_llm::LlmSettings;
-use homie_plugin_api::{Action, CONTROL_HZ};
+use homie_plugin_api::{Action, CONTROL_HZ, ObservationMode};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use toml::Spanned;
@@ -88,6 +88,14 @@ pub(crate) struct PlannerSection {
     pub(crate) options: BTreeMap<String, String>,
 }
 
+/// The built-in Go to skill for an observation mode.
+fn builtin_go_to(observation: ObservationMode) -> &'static str {
+    match observation {
+        ObservationMode::Privileged => "navigate",
+        ObservationMode::Perception => "explore",
+    }
+}
+
 /// `[skills]`: the skill bound to each action.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
@@ -109,7 +117,7 @@ impl Default for SkillsSection {
     fn default() -> Self {
         let skill = |name: &str| unwritten(name.to_string());
         SkillsSection {
-            go_to: skill("navigate"),
+            go_to: skill(builtin_go_to(ObservationMode::Privileged)),
             pick: skill("pick"),
             put: skill("put"),
             open: skill("open"),
@@ -119,6 +127,14 @@ impl Default for SkillsSection {
 }
 
 impl SkillsSection {
+    /// Go to bound, unless the file names its skill, to the built-in skill for `observation`:
+    /// `navigate` on privileged state, `explore` under perception.
+    pub(crate) fn follow_observation(&mut self, observation: ObservationMode) {
+        if self.go_to.span() == (0..0) {
+            self.go_to = unwritten(builtin_go_to(observation).to_string());
+        }
+    }
+
     /// Each action with the name bound to it, as written.
     pub(crate) fn spanned(&self) -> [(Action, &Spanned<String>); 5] {
         [
@@ -131,6 +147,18 @@ impl SkillsSection {
     }
 
     /// The bindings as a map.
+    /// The binding of `action`, to set.
+    pub(crate) fn slot_mut(&mut self, action: Action) -> Option<&mut Spanned<String>> {
+        match action {
+            Action::GoTo => Some(&mut self.go_to),
+            Action::Pick => Some(&mut self.pick),
+            Action::Put => Some(&mut self.put),
+            Action::Open => Some(&mut self.open),
+            Action::Close => Some(&mut self.close),
+            Action::End => None,
+        }
+    }
+
     pub(crate) fn bindings(&self) -> BTreeMap<Action, String> {
         self.spanned()
             .into_iter()
@@ -217,9 +245,12 @@ impl Default for ImagesSection {
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub(crate) struct WorldSection {
-    /// `emmoe` (default) or `realistic`.
+    /// `emmoe` (default), `realistic` or `perception`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) profile: Option<Spanned<String>>,
+    /// `privileged` or `perception`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) observation: Option<Spanned<String>>,
     /// `magic` or `physical`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) grasp: Option<Spanned<String>>,
@@ -250,12 +281,16 @@ pub(crate) struct NoiseSection {
     pub(crate) target_position: Option<Spanned<f64>>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub(crate) target_yaw: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) detector_miss: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub(crate) detector_false_positive: Option<Spanned<f64>>,
 }
 
 impl NoiseSection {
     /// Every field, by its name in [`NoiseSettings::fields`](crate::world::NoiseSettings::fields)
     /// order.
-    pub(crate) fn fields_mut(&mut self) -> [&mut Option<Spanned<f64>>; 9] {
+    pub(crate) fn fields_mut(&mut self) -> [&mut Option<Spanned<f64>>; 11] {
         [
             &mut self.base_velocity_scale,
             &mut self.base_heading_drift,
@@ -266,6 +301,8 @@ impl NoiseSection {
             &mut self.lidar_dropout,
             &mut self.target_position,
             &mut self.target_yaw,
+            &mut self.detector_miss,
+            &mut self.detector_false_positive,
         ]
     }
 }

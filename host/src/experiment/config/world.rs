@@ -1,10 +1,10 @@
-//! `[world]`: the profile, the grasp model and the noise, checked field by field and resolved
+//! `[world]`: the profile, the observation, the grasp model and the noise, checked field by field and resolved
 //! (the profile's values, then every field written) into [`WorldSettings`].
 
 use super::raw::WorldSection;
 use crate::source::{Source, SourceError};
 use crate::world::{NoiseSettings, Profile, WorldSettings};
-use homie_plugin_api::GraspModel;
+use homie_plugin_api::{GraspModel, ObservationMode};
 use toml::Spanned;
 
 /// The grasp models by their configuration names.
@@ -12,6 +12,10 @@ const GRASPS: [(&str, GraspModel); 2] = [
     ("magic", GraspModel::Magic),
     ("physical", GraspModel::Physical),
 ];
+
+/// The observation modes by their configuration names.
+const OBSERVATIONS: [ObservationMode; 2] =
+    [ObservationMode::Privileged, ObservationMode::Perception];
 
 /// Validates `[world]` and fills every field of `section` in with its resolved value.
 pub(super) fn resolve(
@@ -29,6 +33,18 @@ pub(super) fn resolve(
         })?,
     };
     let mut settings = profile.settings();
+    if let Some(name) = &section.observation {
+        settings.observation = OBSERVATIONS
+            .into_iter()
+            .find(|mode| mode.name() == name.get_ref())
+            .ok_or_else(|| {
+                source.error(
+                    name,
+                    "world.observation",
+                    "must be `privileged` or `perception`",
+                )
+            })?;
+    }
     if let Some(name) = &section.grasp {
         settings.grasp = GRASPS
             .iter()
@@ -57,6 +73,7 @@ pub(super) fn resolve(
 pub(super) fn write_back(section: &mut WorldSection, profile: Profile, settings: &WorldSettings) {
     let unwritten = |text: &str| Some(Spanned::new(0..0, text.to_string()));
     section.profile = unwritten(profile.name());
+    section.observation = unwritten(settings.observation.name());
     section.grasp = GRASPS
         .iter()
         .find(|(_, model)| *model == settings.grasp)
