@@ -13,7 +13,7 @@
 //! - `rgb`: 3 bytes per pixel (R, G, B), `width * height * 3` bytes;
 //! - `depth`: one little-endian IEEE-754 `f32` per pixel, `width * height * 4` bytes: the
 //!   distance along the optical axis to the nearest surface, m; `0.0` where nothing lies within
-//!   [`CameraModel::max_depth`].
+//!   [`CameraModel::max_depth`] of the camera.
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -105,7 +105,8 @@ pub struct CameraModel {
     /// Downward tilt of the optical axis below the horizon, rad (the axis points along the base
     /// heading, tilted down; image x grows to the robot's right, image y downwards).
     pub pitch_down: f64,
-    /// Depth beyond which nothing is seen (depth 0), m.
+    /// Sight range, m: a surface farther than this from the optical centre (along the pixel's
+    /// ray, so the image's corners reach less deep than its centre) is not seen (depth 0).
     pub max_depth: f64,
 }
 

@@ -287,6 +287,8 @@ impl Config {
     pub fn with_skill(mut self, action: Action, name: &str) -> Option<Config> {
         let known = homie_skills::SKILL_NAMES.contains(&name) || self.plugins.contains_key(name);
         let slot = self.file.skills.slot_mut(action).filter(|_| known)?;
+        // A non-empty span marks the binding as chosen (here by an option), so a later profile
+        // does not rebind it ([`raw::SkillsSection::follow_observation`]).
         *slot = Spanned::new(1..1, name.to_string());
         Some(self)
     }

@@ -127,8 +127,9 @@ impl Default for SkillsSection {
 }
 
 impl SkillsSection {
-    /// Go to bound, unless the file names its skill, to the built-in skill for `observation`:
-    /// `navigate` on privileged state, `explore` under perception.
+    /// Go to bound, unless the file (or an option: any binding with a position) names its
+    /// skill, to the built-in skill for `observation`: `navigate` on privileged state,
+    /// `explore` under perception.
     pub(crate) fn follow_observation(&mut self, observation: ObservationMode) {
         if self.go_to.span() == (0..0) {
             self.go_to = unwritten(builtin_go_to(observation).to_string());
