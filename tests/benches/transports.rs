@@ -52,7 +52,11 @@ fn perception_sample() -> SkillObservation {
     let (mut world, block) = micro_world(homie::world::Profile::Perception.settings());
     let info = SkillInfo {
         perception: true,
-        camera: Some(homie_skills::explore::CAMERA),
+        camera: Some(homie_plugin_api::CameraRequest {
+            width: 160,
+            height: 120,
+            every_ticks: 3,
+        }),
         ..SkillInfo::new("bench", "1", vec![Action::Pick])
     };
     let sensing = Sensing::for_skill(&world, &info).unwrap_or_else(|e| panic!("{e}"));

@@ -8,8 +8,9 @@
 //! ([`sighting::Sightings`]).
 //! Then it plans on its map to a place 0.45–0.9 m from the target (a room: onto the seen
 //! floor), drives there, turns to face the target and reports done once the detector boxes it
-//! again from there; when it does not, the target was a wrong box: it is given up and the
-//! search goes on. It fails when no frontier is left or it stays stuck.
+//! again from there; when it does not (a wrong box), or its map has no free place near the
+//! target, the target is given up and the search goes on. It fails when no frontier is left or
+//! it stays stuck.
 
 pub mod map;
 pub mod sighting;
@@ -27,10 +28,10 @@ use homie_plugin_api::{
 use map::{LocalMap, RESOLUTION};
 use sighting::{Sightings, sighting};
 
-/// The camera the skill asks for: 160 × 120 pixels, 10 frames a second.
+/// The camera the skill asks for: 240 × 180 pixels, 10 frames a second.
 pub const CAMERA: CameraRequest = CameraRequest {
-    width: 160,
-    height: 120,
+    width: 240,
+    height: 180,
     every_ticks: 3,
 };
 
@@ -328,7 +329,7 @@ impl State {
                     let follower = PurePursuit::new(path, self.params());
                     self.phase = Phase::Approach(follower, obs.tick.max(1), target);
                 }
-                None => return SkillCommand::failed(format!("no way to {} on the map", self.name)),
+                None => return self.give_up_target(obs),
             }
         }
         let Phase::Approach(follower, ..) = &mut self.phase else {
@@ -346,6 +347,17 @@ impl State {
             base: out.base,
             ..SkillCommand::idle()
         }
+    }
+
+    /// Gives the locked target up (no standing place near it on the map, or not boxed again
+    /// from there: a wrong box) and searches on from a fresh look around.
+    fn give_up_target(&mut self, obs: &SkillObservation) -> SkillCommand {
+        self.sightings.reject();
+        self.phase = Phase::Look {
+            last: f64::NAN,
+            turned: 0.0,
+        };
+        self.look(obs)
     }
 
     /// The path to the nearest standing place by `target` (a single point when the base
@@ -411,12 +423,7 @@ impl State {
             }
             let every = self.camera.map_or(1, |c| c.every_ticks.max(1));
             if u64::from(obs.tick.saturating_sub(since)) > CONFIRM_FRAMES * u64::from(every) {
-                self.sightings.reject();
-                self.phase = Phase::Look {
-                    last: f64::NAN,
-                    turned: 0.0,
-                };
-                return self.look(obs);
+                return self.give_up_target(obs);
             }
             return SkillCommand::idle();
         }
