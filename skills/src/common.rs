@@ -2,20 +2,13 @@
 
 use crate::geom::all_finite;
 use homie_plugin_api::{
-    API_VERSION, Action, PluginError, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
-    SkillStatus, TargetInfo,
+    Action, PluginError, SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus,
+    TargetInfo,
 };
 
 /// The description of a built-in skill.
 pub(crate) fn info(name: &str, actions: Vec<Action>) -> SkillInfo {
-    SkillInfo {
-        name: name.to_string(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-        api_version: API_VERSION,
-        actions,
-        perception: false,
-        camera: None,
-    }
+    SkillInfo::new(name, env!("CARGO_PKG_VERSION"), actions)
 }
 
 /// Why an observation cannot be used, if it cannot.

@@ -225,18 +225,27 @@ impl LocalMap {
         None
     }
 
-    /// The world points from the start to cell `k`, every third cell and the last.
+    /// The world points from the start to cell `k`, as [`LocalMap::waypoints`].
     fn trace(&self, parent: &[usize], mut k: usize, start: usize) -> Vec<[f64; 2]> {
-        let mut cells = vec![k];
+        let cell = |k: usize| ((k % SIDE) as i64, (k / SIDE) as i64);
+        let mut cells = vec![cell(k)];
         while k != start {
             k = parent[k];
-            cells.push(k);
+            cells.push(cell(k));
         }
         cells.reverse();
-        let point = |k: usize| self.center_of(((k % SIDE) as i64, (k / SIDE) as i64));
-        let mut path: Vec<[f64; 2]> = cells.iter().step_by(3).map(|&k| point(k)).collect();
+        self.waypoints(&cells)
+    }
+
+    /// A path of cells as world points for a follower: every third cell's centre, and the last.
+    pub fn waypoints(&self, cells: &[Cell]) -> Vec<[f64; 2]> {
+        let mut path: Vec<[f64; 2]> = cells
+            .iter()
+            .step_by(3)
+            .map(|&c| self.center_of(c))
+            .collect();
         if let Some(&last) = cells.last() {
-            path.push(point(last));
+            path.push(self.center_of(last));
         }
         path
     }

@@ -16,7 +16,7 @@ pub mod map;
 pub mod sighting;
 
 use crate::astar::{self, Goal};
-use crate::common::{Attempt, info, step_attempt, turn_rate};
+use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
 use crate::follow::{FollowParams, PurePursuit};
 use crate::geom::{bearing, dist2, wrap_angle};
 use crate::grid::InflatedGrid;
@@ -115,17 +115,7 @@ impl Skill for Explore {
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        if request.action != Action::GoTo {
-            return Err(PluginError::InvalidRequest(format!(
-                "explore cannot {}",
-                request.action.lower()
-            )));
-        }
-        if !(request.robot.base_radius.is_finite() && request.robot.base_radius > 0.0) {
-            return Err(PluginError::InvalidRequest(
-                "robot description has a bad base radius".into(),
-            ));
-        }
+        accept(request, Action::GoTo, "explore")?;
         self.state = Some(Attempt::new(State {
             robot: request.robot.clone(),
             name: request.target.name.clone(),
@@ -392,16 +382,7 @@ impl State {
             }
         }
         let path = astar::search(&grid, start, &goals)?;
-        let mut points: Vec<[f64; 2]> = path
-            .cells
-            .iter()
-            .step_by(3)
-            .map(|&c| self.map.center_of(c))
-            .collect();
-        if let Some(&last) = path.cells.last() {
-            points.push(self.map.center_of(last));
-        }
-        Some(points)
+        Some(self.map.waypoints(&path.cells))
     }
 
     /// Turns to face the target and reports done once the detector boxes it again (a room:
