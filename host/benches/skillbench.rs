@@ -1,11 +1,13 @@
 //! The skill benchmark's speed: drawing an episode set, and running one episode per action with
-//! the built-in skill (median time per episode; episodes per second is its inverse).
+//! the built-in skill (median time per episode; episodes per second is its inverse), and a pick
+//! with the fingers.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use homie::pipeline::verify::SuccessCriteria;
 use homie::scene::{self, Scene};
 use homie::skillbench::{BENCH_ACTIONS, action_key, generate, run_episode};
 use homie::trial::TrialSettings;
+use homie::world::Profile;
 use homie_plugin_api::RobotSpec;
 use std::path::Path;
 use std::sync::Arc;
@@ -52,7 +54,38 @@ fn bench_skillbench(c: &mut Criterion) {
             })
         });
     }
+    bench_physical_pick(&mut group, &scenes, &set);
     group.finish();
+}
+
+/// A pick episode with the fingers (`realistic`): the stance search and the tuck included.
+fn bench_physical_pick(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    scenes: &[Arc<Scene>],
+    set: &homie::skillbench::EpisodeSet,
+) {
+    let settings = TrialSettings {
+        world: Profile::Realistic.settings(),
+        ..TrialSettings::default()
+    };
+    let episodes: Vec<_> = set
+        .episodes
+        .iter()
+        .filter(|e| e.action == homie_plugin_api::Action::Pick)
+        .collect();
+    let mut skill = homie_skills::builtin_skill("pick").expect("built-in pick");
+    let mut next = 0;
+    group.bench_function("episode_pick_physical", |b| {
+        b.iter(|| {
+            let episode = episodes[next % episodes.len()];
+            next += 1;
+            let scene = scenes
+                .iter()
+                .find(|s| s.name == episode.scene)
+                .unwrap_or_else(|| panic!("scene {}", episode.scene));
+            run_episode(scene, episode, &settings, skill.as_mut(), "pick", 1)
+        })
+    });
 }
 
 criterion_group!(benches, bench_skillbench);

@@ -224,6 +224,27 @@ impl InflatedGrid {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// A path through `points` shortened by line of sight: from each kept point straight to
+    /// the farthest later one the segment to which stays free. The first point (where the base
+    /// stands, perhaps in inflated space) keeps its first segment as planned.
+    pub fn shortcut(&self, points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+        if points.len() <= 2 {
+            return points;
+        }
+        let mut out = vec![points[0], points[1]];
+        let mut i = 1;
+        while i < points.len() - 1 {
+            let mut j = points.len() - 1;
+            while j > i + 1 && !self.segment_free(points[i], points[j]) {
+                j -= 1;
+            }
+            out.push(points[j]);
+            i = j;
+        }
+        out.dedup_by(|a, b| crate::geom::dist2(*a, *b) < 1e-9);
+        out
+    }
+
     /// The free cell nearest to `c` (Euclidean, ties to the smaller cell), found breadth-first
     /// through cells that are not occupied in the raw grid (so never across a wall), searching
     /// at most `max_cells` cells.

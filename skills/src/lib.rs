@@ -9,6 +9,7 @@
 
 pub mod approach;
 pub mod astar;
+pub mod carry;
 mod common;
 pub mod explore;
 pub mod follow;
@@ -22,6 +23,7 @@ mod phase;
 pub mod pick;
 pub mod put;
 pub mod reposition;
+pub mod stance;
 
 pub use explore::Explore;
 pub use navigate::Navigate;

@@ -14,6 +14,49 @@ use homie_plugin_api::CONTROL_HZ;
 use homie_plugin_api::kinematics::{ArmSpec, world_to_base};
 use std::collections::VecDeque;
 
+/// A smooth joint-space move: every joint goes from its start to its goal along one cosine
+/// profile, `(1 − cos πt/T) / 2`, so all arrive together with velocity and acceleration zero at
+/// both ends. The duration `T` gives the joint that needs longest a peak speed of `share` times
+/// its limit; the peak acceleration is then `π/2T` times the peak speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointMove {
+    start: Joints,
+    goal: Joints,
+    ticks: u32,
+    tick: u32,
+}
+
+impl JointMove {
+    /// A move of `arm` from `start` to `goal` at `share` (0–1] of the joints' speed limits.
+    pub fn new(arm: &ArmSpec, start: Joints, goal: Joints, share: f64) -> Self {
+        let seconds = (0..start.len())
+            .map(|i| {
+                let peak = share * arm.limits[i].max_velocity;
+                std::f64::consts::FRAC_PI_2 * (goal[i] - start[i]).abs() / peak.max(1e-9)
+            })
+            .fold(0.0, f64::max);
+        JointMove {
+            start,
+            goal,
+            ticks: (seconds * CONTROL_HZ as f64).ceil().max(1.0) as u32,
+            tick: 0,
+        }
+    }
+
+    /// The joint positions for the next tick, or `None` once the goal has been commanded.
+    pub fn step(&mut self) -> Option<Joints> {
+        if self.tick >= self.ticks {
+            return None;
+        }
+        self.tick += 1;
+        let t = f64::from(self.tick) / f64::from(self.ticks);
+        let s = (1.0 - (std::f64::consts::PI * t).cos()) / 2.0;
+        Some(std::array::from_fn(|i| {
+            self.start[i] + (self.goal[i] - self.start[i]) * s
+        }))
+    }
+}
+
 /// A target of the grasp point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Waypoint {
@@ -280,6 +323,42 @@ mod tests {
             q[i] = move_toward(q[i], target[i], arm.limits[i].max_velocity * dt);
         }
         arm.clamp(q);
+    }
+
+    #[test]
+    fn a_joint_move_arrives_together_without_jerks() {
+        let arm = RobotSpec::default().arm;
+        let (start, goal) = ([0.1, 0.5, 0.2, -1.0, 0.3], arm.rest);
+        let mut motion = JointMove::new(&arm, start, goal, 0.4);
+        let dt = 1.0 / CONTROL_HZ as f64;
+        let mut q = start;
+        let mut last_v = [0.0; 5];
+        let mut ticks = 0;
+        while let Some(next) = motion.step() {
+            ticks += 1;
+            for i in 0..5 {
+                let v = (next[i] - q[i]) / dt;
+                assert!(
+                    v.abs() <= 0.4 * arm.limits[i].max_velocity + 1e-9,
+                    "joint {i}: {v}"
+                );
+                // Smooth: no step in speed bigger than the profile's peak acceleration allows.
+                assert!(
+                    (v - last_v[i]).abs() <= 0.05 * arm.limits[i].max_velocity,
+                    "joint {i}"
+                );
+                last_v[i] = v;
+            }
+            q = next;
+        }
+        assert_eq!(q, goal);
+        // The joint that needs longest sets the duration (π/2 · distance / peak speed).
+        let longest = (0..5)
+            .map(|i| (goal[i] - start[i]).abs() / (0.4 * arm.limits[i].max_velocity))
+            .fold(0.0, f64::max);
+        let expected = (std::f64::consts::FRAC_PI_2 * longest * CONTROL_HZ as f64).ceil();
+        assert_eq!(f64::from(ticks), expected);
+        assert_eq!(JointMove::new(&arm, goal, goal, 0.4).step(), Some(goal));
     }
 
     #[test]

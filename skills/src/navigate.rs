@@ -222,7 +222,7 @@ impl State {
         })?;
         let mut points = vec![p];
         points.extend(path.cells.iter().map(|&c| self.grid.center_of(c)));
-        Ok(Some(self.smooth(points)))
+        Ok(Some(self.grid.shortcut(points)))
     }
 
     /// Without a joint every side is fine; with one, the base should be in front of the handle
@@ -236,26 +236,6 @@ impl State {
                     .is_some_and(|n| (p[0] - h[0]) * n[0] + (p[1] - h[1]) * n[1] >= 0.2)
             }
         }
-    }
-
-    /// Line-of-sight shortcuts over the inflated grid; the first point (the base) may stand in
-    /// inflated space, so the first segment is kept as planned.
-    fn smooth(&self, points: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
-        if points.len() <= 2 {
-            return points;
-        }
-        let mut out = vec![points[0], points[1]];
-        let mut i = 1;
-        while i < points.len() - 1 {
-            let mut j = points.len() - 1;
-            while j > i + 1 && !self.grid.segment_free(points[i], points[j]) {
-                j -= 1;
-            }
-            out.push(points[j]);
-            i = j;
-        }
-        out.dedup_by(|a, b| dist2(*a, *b) < 1e-9);
-        out
     }
 }
 

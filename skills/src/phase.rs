@@ -69,9 +69,14 @@ pub(crate) fn move_clearance(robot: &RobotSpec) -> f64 {
     robot.base_radius + 0.03
 }
 
-/// A manipulation skill's small base move to `pose`, stopping 2 cm before an obstacle.
+/// How close (m, to the base's edge) an obstacle may come in the direction of travel before a
+/// manipulation skill's base move stops.
+pub(crate) const BASE_MARGIN: f64 = 0.02;
+
+/// A manipulation skill's small base move to `pose`, stopping [`BASE_MARGIN`] before an
+/// obstacle.
 pub(crate) fn base_move(pose: [f64; 3], robot: &RobotSpec) -> BaseMove {
-    BaseMove::new(pose, robot.base_radius, 0.02)
+    BaseMove::new(pose, robot.base_radius, BASE_MARGIN)
 }
 
 /// A waypoint straight up or down from the grasp point, next to the body, at height `z`.

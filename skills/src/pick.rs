@@ -19,17 +19,27 @@
 //! (`gripper.holding == target`), one closer re-grasp is tried if it did not take, and the
 //! object is lifted 0.15 m — from inside a container first a little up, then back out
 //! horizontally, then up.
+//!
+//! With the fingers two things change. An elongated object fits between them only from near
+//! its long axis, so when no grasp is reachable from the base's pose nor along the line to the
+//! object, the skill looks for a stance all around it ([`crate::stance`]) and drives there
+//! around the furniture. And the object is held by friction alone, so the attempt ends with the
+//! arm tucked by the skill itself, gently and clear of the furniture ([`crate::carry`]): the
+//! host's own return to rest starts the joints at their speed limits, which throws a pinched
+//! object out.
 
+use crate::carry::{TUCK_SPEED_SHARE, back_off};
 use crate::common::{Attempt, accept, info, step_attempt};
 use crate::geom::{box_support, dist2, normalize2, xy};
 use crate::grid::InflatedGrid;
 use crate::ik;
-use crate::motion::{ArmMotion, MotionStep, Waypoint};
+use crate::motion::{ArmMotion, JointMove, MotionStep, Waypoint};
 use crate::phase::{
-    Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
-    open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
+    Arm, BASE_MARGIN, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go,
+    move_clearance, open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
 };
-use crate::reposition::{BaseMove, choose_pose, choose_pose_around};
+use crate::reposition::{BaseMove, choose_pose};
+use crate::stance::{MAX_ROUTE, STANCE_RING, route_to_stance};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
     Action, GraspModel, GraspRefusal, GripperSpec, PluginError, RobotSpec, Skill, SkillCommand,
@@ -99,6 +109,22 @@ impl Hand {
         }
     }
 
+    /// Why `target` fits between the fingers from no side (its narrowest horizontal width, that
+    /// of its box, beyond the opening less the margin), or `None` when some side fits.
+    fn too_wide(&self, target: &TargetInfo) -> Option<String> {
+        let Hand::Fingers(g) = self else {
+            return None;
+        };
+        let narrowest = 2.0 * target.half_extents[0].min(target.half_extents[1]);
+        (!self.fits(narrowest)).then(|| {
+            format!(
+                "{} is too wide for the fingers: {narrowest:.2} m across at its narrowest, \
+                 the gripper opens {:.2} m",
+                target.name, g.max_opening
+            )
+        })
+    }
+
     /// Whether an object `width` wide across the fingers fits between them.
     fn fits(&self, width: f64) -> bool {
         match self {
@@ -107,9 +133,10 @@ impl Hand {
         }
     }
 
-    /// The base poses tried when no grasp is reachable from here: the magic grasp closes on any
-    /// side, so moving along the line to the object suffices; fingers need the object's narrow
-    /// side across them, so positions around the base are tried too, further out.
+    /// The base poses to drive through when no grasp is reachable from here: the magic grasp
+    /// closes on any side, so moving along the line to the object suffices; fingers need the
+    /// object's narrow side across them, so after the line the stance search
+    /// ([`route_to_stance`]) looks all around the object, routing the base around its support.
     fn reposition(
         &self,
         grid: Option<&InflatedGrid>,
@@ -117,18 +144,27 @@ impl Hand {
         origin: [f64; 2],
         poi: [f64; 2],
         clearance: f64,
-        feasible: impl FnMut([f64; 3]) -> bool,
-    ) -> Option<[f64; 3]> {
+        mut feasible: impl FnMut([f64; 3]) -> bool,
+    ) -> Option<Vec<[f64; 3]>> {
+        let shift = self.max_shift();
+        if let Some(pose) = choose_pose(grid, base, origin, poi, shift, clearance, &mut feasible) {
+            return Some(vec![pose]);
+        }
+        match (self, grid) {
+            (Hand::Fingers(_), Some(grid)) => {
+                route_to_stance(&grid.with_radius(clearance), base, poi, feasible)
+            }
+            _ => None,
+        }
+    }
+
+    /// How far around the object a new base pose is looked for, in words.
+    fn search_extent(&self) -> String {
         match self {
-            Hand::Magic => choose_pose(grid, base, origin, poi, MAX_SHIFT, clearance, feasible),
-            Hand::Fingers(_) => choose_pose_around(
-                grid,
-                base,
-                origin,
-                poi,
-                self.max_shift(),
-                clearance,
-                feasible,
+            Hand::Magic => format!("from any base pose within {MAX_SHIFT} m"),
+            Hand::Fingers(_) => format!(
+                "from any place within {} m of it reachable in {MAX_ROUTE} m",
+                STANCE_RING.1
             ),
         }
     }
@@ -139,6 +175,11 @@ impl Hand {
             Hand::Magic => MAX_SHIFT,
             Hand::Fingers(_) => FINGERS_MAX_SHIFT,
         }
+    }
+
+    /// Whether the skill tucks the arm itself before it reports done (see [`crate::carry`]).
+    fn tucks(&self) -> bool {
+        matches!(self, Hand::Fingers(_))
     }
 
     /// Control ticks to wait for a closing gripper to take hold.
@@ -362,8 +403,16 @@ enum Phase {
     Plan,
     Base(BaseMove),
     Reach(ArmMotion),
-    Close { ticks: u32 },
+    Close {
+        ticks: u32,
+    },
     Lift(ArmMotion),
+    /// Lifted: backing off (once) if the tucked object would hit the furniture, then tucking.
+    Carry {
+        backed: bool,
+    },
+    BackOff(BaseMove),
+    Tuck(JointMove),
 }
 
 impl Skill for Pick {
@@ -408,6 +457,16 @@ impl State {
             Phase::Reach(motion) => self.reach(motion, obs),
             Phase::Close { ticks } => self.close(ticks, obs),
             Phase::Lift(motion) => self.lift(motion, obs),
+            Phase::Carry { backed } => self.carry(*backed, obs),
+            Phase::BackOff(mv) => self.holding_on(obs, "backing off", |obs| {
+                drive(mv, obs, Phase::Carry { backed: true })
+            }),
+            Phase::Tuck(motion) => {
+                self.holding_on(obs, "tucking the arm", |_| match motion.step() {
+                    Some(q) => Turn::Reply(arm(q)),
+                    None => Turn::Reply(SkillCommand::done()),
+                })
+            }
         })
     }
 
@@ -418,22 +477,28 @@ impl State {
             return Turn::fail("the gripper already holds something");
         }
         let name = &self.target.name;
+        if let Some(reason) = self.hand.too_wide(&self.target) {
+            return Turn::fail(reason);
+        }
         match self.choose(obs, origin) {
             Some(Ok(plan)) => {
                 let motion = reach_motion(obs, plan.pre, plan.grasp, plan.pitch);
                 self.plan = Some(plan);
                 Turn::Enter(Phase::Reach(motion))
             }
-            Some(Err(pose)) => {
+            Some(Err(route)) => {
                 self.moves += 1;
-                Turn::Enter(Phase::Base(base_move(pose, &self.robot)))
+                match BaseMove::through(&route, self.robot.base_radius, BASE_MARGIN) {
+                    Some(mv) => Turn::Enter(Phase::Base(mv)),
+                    None => Turn::fail("internal: an empty route"),
+                }
             }
             None if self.moves >= MAX_MOVES => {
                 Turn::fail(format!("{name} is out of reach from here"))
             }
             None => Turn::fail(format!(
-                "{name} is out of reach: no grasp from any base pose within {} m",
-                self.hand.max_shift()
+                "{name} is out of reach: no grasp {}",
+                self.hand.search_extent()
             )),
         }
     }
@@ -444,7 +509,7 @@ impl State {
         &self,
         obs: &SkillObservation,
         origin: [f64; 2],
-    ) -> Option<Result<GraspPlan, [f64; 3]>> {
+    ) -> Option<Result<GraspPlan, Vec<[f64; 3]>>> {
         let pos = obs.target.position;
         let hand = self.hand;
         let tiers = approach_tiers(&self.robot, &self.target, hand);
@@ -575,6 +640,41 @@ impl State {
         Turn::Switch(Phase::Reach(motion), open_gripper())
     }
 
+    /// The lifted object on its way to the rest pose: the base backs off first when the tucked
+    /// object would hit the furniture above its support ([`back_off`]), then the arm tucks.
+    fn carry(&self, backed: bool, obs: &SkillObservation) -> Turn<Phase> {
+        let distance = back_off(&self.robot, obs.base, &obs.arm, &self.target);
+        if !backed && distance > 0.01 {
+            let (c, s) = (obs.base[2].cos(), obs.base[2].sin());
+            let goal = [
+                obs.base[0] - c * distance,
+                obs.base[1] - s * distance,
+                obs.base[2],
+            ];
+            return Turn::Enter(Phase::BackOff(base_move(goal, &self.robot)));
+        }
+        let rest = self.robot.arm.rest;
+        Turn::Enter(Phase::Tuck(JointMove::new(
+            &self.robot.arm,
+            obs.arm,
+            rest,
+            TUCK_SPEED_SHARE,
+        )))
+    }
+
+    /// Runs `phase` while the target is still in the hand; fails naming `doing` otherwise.
+    fn holding_on(
+        &self,
+        obs: &SkillObservation,
+        doing: &str,
+        phase: impl FnOnce(&SkillObservation) -> Turn<Phase>,
+    ) -> Turn<Phase> {
+        if obs.gripper.holding != Some(self.target.id) {
+            return Turn::fail(format!("lost {} while {doing}", self.target.name));
+        }
+        phase(obs)
+    }
+
     /// Lifting the held object; done on arrival, or when the arm goes no further with the
     /// object off its support.
     fn lift(&self, motion: &mut ArmMotion, obs: &SkillObservation) -> Turn<Phase> {
@@ -584,6 +684,9 @@ impl State {
         }
         match step_motion(motion, &self.robot.arm, obs) {
             MotionStep::Moving(q) => Turn::Reply(arm(q)),
+            MotionStep::Arrived(_) if self.hand.tucks() => {
+                Turn::Enter(Phase::Carry { backed: false })
+            }
             MotionStep::Arrived(q) => Turn::Reply(SkillCommand {
                 status: SkillStatus::Done,
                 ..arm(q)
@@ -592,6 +695,9 @@ impl State {
                 // Lifted as far as the arm goes: done if it is off its support.
                 let rest = self.target.position[2];
                 if obs.target.position[2] >= rest + 0.06 {
+                    if self.hand.tucks() {
+                        return Turn::Enter(Phase::Carry { backed: false });
+                    }
                     return Turn::Reply(SkillCommand::done());
                 }
                 Turn::fail(format!("cannot lift {name}"))

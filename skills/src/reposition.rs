@@ -7,6 +7,7 @@ use crate::follow::min_range_in_sector;
 use crate::geom::{dist2, normalize2, wrap_angle};
 use crate::grid::InflatedGrid;
 use homie_plugin_api::Lidar;
+use std::collections::VecDeque;
 
 /// Distance step between candidate poses, m.
 const STEP: f64 = 0.02;
@@ -110,10 +111,13 @@ pub enum BaseStep {
     Blocked,
 }
 
-/// Turn towards a pose's position, drive straight to it, then turn to its heading.
+/// Turn towards a pose's position, drive straight to it, then turn to its heading; through
+/// several such legs one after the other when made [`BaseMove::through`] waypoints.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaseMove {
     goal: [f64; 3],
+    /// Legs still to drive after the current one.
+    then: VecDeque<[f64; 3]>,
     phase: u8,
     base_radius: f64,
     margin: f64,
@@ -126,6 +130,7 @@ impl BaseMove {
     pub fn new(goal: [f64; 3], base_radius: f64, margin: f64) -> Self {
         BaseMove {
             goal,
+            then: VecDeque::new(),
             phase: 0,
             base_radius,
             margin,
@@ -133,13 +138,38 @@ impl BaseMove {
         }
     }
 
-    /// The goal pose.
-    pub fn goal(&self) -> [f64; 3] {
-        self.goal
+    /// A move through `poses` in order (legs like [`BaseMove::new`]'s); `None` when empty.
+    pub fn through(poses: &[[f64; 3]], base_radius: f64, margin: f64) -> Option<Self> {
+        let (&first, rest) = poses.split_first()?;
+        Some(BaseMove {
+            then: rest.iter().copied().collect(),
+            ..BaseMove::new(first, base_radius, margin)
+        })
     }
 
-    /// One tick.
+    /// The final goal pose.
+    pub fn goal(&self) -> [f64; 3] {
+        self.then.back().copied().unwrap_or(self.goal)
+    }
+
+    /// One tick: the current leg's, the next leg starting in the same tick as one ends.
     pub fn step(&mut self, pose: [f64; 3], lidar: &Lidar) -> BaseStep {
+        loop {
+            match self.step_leg(pose, lidar) {
+                BaseStep::Arrived => match self.then.pop_front() {
+                    Some(next) => {
+                        self.goal = next;
+                        self.phase = 0;
+                    }
+                    None => return BaseStep::Arrived,
+                },
+                other => return other,
+            }
+        }
+    }
+
+    /// One tick of the current leg.
+    fn step_leg(&mut self, pose: [f64; 3], lidar: &Lidar) -> BaseStep {
         let p = [pose[0], pose[1]];
         let g = [self.goal[0], self.goal[1]];
         let d = dist2(p, g);
@@ -236,6 +266,27 @@ mod tests {
         }
         assert!(dist2([pose[0], pose[1]], [1.0, 0.5]) < 0.015, "{pose:?}");
         assert!((pose[2] - 0.3).abs() < 0.03);
+    }
+
+    #[test]
+    fn a_move_through_waypoints_drives_every_leg() {
+        let legs = [[1.0, 0.0, std::f64::consts::FRAC_PI_2], [1.0, 1.0, 3.0]];
+        let mut m = BaseMove::through(&legs, 0.3, 0.03).expect("two legs");
+        assert_eq!(m.goal(), legs[1]);
+        let mut pose = [0.0, 0.0, 0.0];
+        let mut passed_first = false;
+        for _ in 0..1200 {
+            passed_first |= dist2([pose[0], pose[1]], [1.0, 0.0]) < 0.015;
+            match m.step(pose, &free_lidar()) {
+                BaseStep::Moving(c) => pose = integrate_unicycle(pose, c, 1.0 / 30.0),
+                BaseStep::Arrived => break,
+                BaseStep::Blocked => panic!("blocked"),
+            }
+        }
+        assert!(passed_first, "the first leg's end was driven through");
+        assert!(dist2([pose[0], pose[1]], [1.0, 1.0]) < 0.015, "{pose:?}");
+        assert!((pose[2] - 3.0).abs() < 0.03);
+        assert!(BaseMove::through(&[], 0.3, 0.03).is_none());
     }
 
     #[test]

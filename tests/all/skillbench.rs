@@ -154,12 +154,14 @@ fn reference_config(dir: &Path, action: &str, plugin: &str, script: &str) -> std
 }
 
 /// Benchmarks `action` on `episodes` episodes with the reference plugin and with the built-in
-/// skill, and checks that the reference's interval lies wholly below the built-in's.
+/// skill, under `profile` (the configuration's own setting when `None`), and checks that the
+/// reference's interval lies wholly below the built-in's.
 fn reference_scores_clearly_below(
     action: homie_plugin_api::Action,
     plugin: &str,
     script: &str,
     episodes: u32,
+    profile: Option<homie::world::Profile>,
 ) {
     let dir = tempfile::tempdir().expect("tempdir");
     let options = BenchOptions {
@@ -167,7 +169,10 @@ fn reference_scores_clearly_below(
         actions: vec![action],
     };
     let run = |config: &Path, out: &str| {
-        let experiment = Experiment::load(config).expect("config");
+        let mut experiment = Experiment::load(config).expect("config");
+        if let Some(profile) = profile {
+            experiment.config = experiment.config.with_profile(profile);
+        }
         let report =
             run_bench(&experiment, &options, &dir.path().join(out), &mut |_, _| {}).expect("runs");
         report.actions[0].clone()
@@ -193,11 +198,24 @@ fn reference_scores_clearly_below(
 #[test]
 fn a_straight_line_go_to_scores_clearly_below_the_built_in_navigation() {
     let action = homie_plugin_api::Action::GoTo;
-    reference_scores_clearly_below(action, "py-go-to", "go_to_skill.py", 40);
+    reference_scores_clearly_below(action, "py-go-to", "go_to_skill.py", 40, None);
 }
 
 #[test]
 fn a_centroid_pick_scores_clearly_below_the_built_in_pick() {
     let action = homie_plugin_api::Action::Pick;
-    reference_scores_clearly_below(action, "centroid-pick", "centroid_pick_skill.py", 100);
+    reference_scores_clearly_below(action, "centroid-pick", "centroid_pick_skill.py", 100, None);
+}
+
+#[test]
+fn with_fingers_too_a_centroid_pick_scores_clearly_below_the_built_in_pick() {
+    let action = homie_plugin_api::Action::Pick;
+    let profile = Some(homie::world::Profile::Realistic);
+    reference_scores_clearly_below(
+        action,
+        "centroid-pick",
+        "centroid_pick_skill.py",
+        200,
+        profile,
+    );
 }

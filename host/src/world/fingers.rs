@@ -1,8 +1,10 @@
 //! The physical grasp: a kinematic hand at the grasp point, turned with the base, the shoulder
 //! yaw and the arm's total pitch, carrying two finger pads on prismatic joints whose motors
 //! squeeze with a bounded force. An object is held while both pads touch it; friction alone
-//! carries it, so a poor grasp or a fast motion lets it slip or drop.
+//! carries it (static friction, [`super::grip`]), so a poor grasp or a fast motion lets it slip
+//! or drop.
 
+use super::grip::Grip;
 use super::groups::{FINGER_GROUPS, NO_ENTITY};
 use super::{EntityId, World};
 use homie_plugin_api::GripperSpec;
@@ -10,21 +12,27 @@ use rapier3d::prelude::*;
 
 /// Half the thickness of a pad, m.
 const PAD_HALF_THICKNESS: f32 = 0.006;
-/// Mass of a pad, kg.
-const PAD_MASS: f32 = 0.05;
+/// Mass of a pad with its finger, kg (lighter pads against objects of 0.2–1 kg leave the
+/// contact solver badly conditioned: the pads chatter and let go).
+const PAD_MASS: f32 = 0.1;
 /// Friction of a pad (rubber on the scene's surfaces).
 const PAD_FRICTION: f32 = 1.2;
 /// Stiffness of a finger's position motor, N/m: a 1 cm squeeze already reaches 50 N.
 const MOTOR_STIFFNESS: f32 = 5000.0;
 /// Damping of a finger's position motor, N·s/m.
 const MOTOR_DAMPING: f32 = 60.0;
+/// Share of the motor force a pad squeezes with once it touches: the fingers are linked like a
+/// parallel gripper's, both driven to the same offset just inside their mean, so they centre
+/// what they hold (the rest of the force corrects an off-centre pair) instead of letting it
+/// drift between two saturated motors.
+const SQUEEZE_SHARE: f64 = 0.8;
 
 /// The hand and its two fingers.
 #[derive(Debug, Clone)]
 pub(crate) struct Fingers {
-    spec: GripperSpec,
-    hand: RigidBodyHandle,
-    pads: [ColliderHandle; 2],
+    pub(super) spec: GripperSpec,
+    pub(super) hand: RigidBodyHandle,
+    pub(super) pads: [ColliderHandle; 2],
     joints: [ImpulseJointHandle; 2],
     /// The motors' current target (the pad centre's offset from the hand's axis), m; it moves
     /// towards the open or closed position at the finger speed.
@@ -33,6 +41,8 @@ pub(crate) struct Fingers {
     closing: bool,
     /// The object both pads touch.
     pub(crate) held: Option<EntityId>,
+    /// Where the held object sticks in the hand ([`super::grip`]).
+    pub(super) grip: Option<Grip>,
 }
 
 /// The pad centre's offset when the fingers are fully open and fully closed, m.
@@ -94,7 +104,13 @@ impl Fingers {
             target: open,
             closing: false,
             held: None,
+            grip: None,
         }
+    }
+
+    /// The pads' friction coefficient (combined with an object's by taking the larger).
+    pub(super) fn friction(&self) -> f32 {
+        PAD_FRICTION
     }
 
     /// Whether `collider` is one of the pads (part of the robot, never of the scenery).
@@ -122,16 +138,37 @@ impl Fingers {
         let goal = if self.closing { closed } else { open };
         let step = self.spec.speed * dt;
         self.target += (goal - self.target).clamp(-step, step);
+        let [a, b] = self.pad_offsets(physics);
+        let squeeze = SQUEEZE_SHARE * self.spec.max_force / f64::from(MOTOR_STIFFNESS);
+        let target = self.target.max((a + b) / 2.0 - squeeze);
         for joint in self.joints {
             if let Some(joint) = physics.impulse_joints.get_mut(joint, true) {
                 joint.data.set_motor_position(
                     JointAxis::LinX,
-                    self.target as f32,
+                    target as f32,
                     MOTOR_STIFFNESS,
                     MOTOR_DAMPING,
                 );
             }
         }
+    }
+
+    /// How far each pad's centre is from the hand's axis, outwards along its own side, m.
+    fn pad_offsets(&self, physics: &PhysicsWorld) -> [f64; 2] {
+        let Some(hand) = physics.bodies.get(self.hand).map(|b| *b.position()) else {
+            return [0.0; 2];
+        };
+        let offset = |pad: ColliderHandle, side: f32| {
+            physics
+                .colliders
+                .get(pad)
+                .and_then(|c| c.parent())
+                .and_then(|b| physics.bodies.get(b))
+                .map_or(0.0, |b| {
+                    f64::from(hand.inv_mul(b.position()).translation.y * side)
+                })
+        };
+        [offset(self.pads[0], 1.0), offset(self.pads[1], -1.0)]
     }
 
     /// The objects one pad touches now.
@@ -252,6 +289,40 @@ mod tests {
         assert_eq!(world.held(), None);
         let fallen = world.entity_box(apple).center;
         assert!(fallen[2] < center[2] + 0.02, "{fallen:?}");
+    }
+
+    #[test]
+    fn a_pinched_object_sticks_instead_of_creeping_through_the_pads() {
+        let (mut world, apple) = at_the_counter();
+        let center = world.entity_box(apple).center;
+        swing_to(&mut world, [center[0], center[1] + 0.15, center[2]]);
+        move_to(&mut world, center, 40);
+        wait(&mut world, GripperCommand::Close, 30);
+        move_to(&mut world, [center[0], center[1], center[2] + 0.2], 60);
+        let offset = |world: &World| {
+            let (a, g) = (world.entity_box(apple).center, world.robot().grasp_point());
+            [a[0] - g[0], a[1] - g[1], a[2] - g[2]]
+        };
+        let before = offset(&world);
+        // Tipped down and back up four times, 1.2 rad each way over a second.
+        let arm = world.robot().spec.arm.clone();
+        let lifted = world_to_base(world.robot().pose, world.robot().grasp_point());
+        for pitch in [-1.2, 0.0, -1.2, 0.0, -1.2, 0.0, -1.2, 0.0] {
+            let mut q = world.robot().arm;
+            let from = homie_skills::ik::gripper_pitch(&q);
+            for k in 1..=30 {
+                let p = from + (pitch - from) * f64::from(k) / 30.0;
+                q = homie_skills::ik::solve_near(&arm, lifted, p, q[0], &q).expect("reachable");
+                world.control_step(&command(ArmCommand::Position(q), GripperCommand::Keep));
+            }
+        }
+        assert_eq!(world.held(), Some(apple));
+        let after = offset(&world);
+        let moved = (0..3)
+            .map(|i| (after[i] - before[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(moved < 2e-3, "crept {moved} m in the hand");
     }
 
     #[test]

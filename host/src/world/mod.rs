@@ -8,6 +8,7 @@ mod build;
 mod fingers;
 pub mod geometry;
 pub mod grid;
+mod grip;
 pub mod groups;
 mod initial;
 mod noise;

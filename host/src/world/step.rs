@@ -72,6 +72,7 @@ impl World {
         self.pull_handle();
         let started = Instant::now();
         self.physics.step();
+        self.hold_by_static_friction(dt as f32);
         self.stats.physics_nanos += started.elapsed().as_nanos() as u64;
         self.stats.physics_steps += 1;
         self.enforce_grasp_limits();
