@@ -158,8 +158,8 @@ pub(crate) enum EmmoeCommand {
 pub(crate) enum SkillsCommand {
     /// Run each bound skill on a generated, versioned episode set per action drawn from the
     /// configuration's scenes, under its `[world]` setting and limits, and report success rates
-    /// with 95 % Wilson intervals, SPL, time to success, collisions, limit violations and drops,
-    /// per action, stratum and scene. Journals go to the run directory.
+    /// with 95 % Wilson intervals, SPL, time to success, collisions, contact impulses, limit
+    /// violations and drops, per action, stratum and scene. Journals go to the run directory.
     Bench(BenchArgs),
 }
 

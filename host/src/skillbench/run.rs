@@ -64,6 +64,13 @@ pub struct Measures {
     pub spl: Option<f64>,
     /// Physics steps in which the base touched an obstacle.
     pub collision_steps: u64,
+    /// Contact impulse the base and finger pads exchanged with the world (anything but the
+    /// object the pads hold), N·s (absent from journals before this field: 0).
+    #[serde(default)]
+    pub contact_impulse: f64,
+    /// The largest total contact force on the base and pads in any physics step, N.
+    #[serde(default)]
+    pub peak_contact_force: f64,
     /// Ticks whose base velocity exceeded its limit (clamped by the host).
     pub base_limit_ticks: u32,
     /// Ticks whose arm command exceeded a joint's velocity or position limit (clamped).
@@ -171,6 +178,7 @@ fn attempt(
     let mut measures = Measures::default();
     let mut held = world.held();
     let collisions_before = world.robot().collision_steps;
+    world.reset_contacts(target.filter(|_| matches!(episode.action, Action::Pick | Action::Put)));
     let mut watch = |world: &World, report: &CommandReport| {
         measures.base_limit_ticks += u32::from(report.base_clamped);
         measures.arm_limit_ticks += u32::from(report.arm_clamped);
@@ -187,6 +195,9 @@ fn attempt(
     measures.ticks = log.map_or(0, |l| l.ticks);
     measures.path_length = log.map_or(0.0, |l| round4(l.base_path));
     measures.collision_steps = world.robot().collision_steps - collisions_before;
+    let contacts = world.robot().contacts;
+    measures.contact_impulse = round4(contacts.impulse);
+    measures.peak_contact_force = round4(contacts.peak_force);
     measures.seconds_to_success = execution
         .success
         .then(|| round4(f64::from(measures.ticks) / f64::from(CONTROL_HZ)));

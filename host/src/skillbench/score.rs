@@ -1,6 +1,6 @@
 //! Scoring episode journals: per action, the success rate with its Wilson interval, SPL for
-//! navigation, time to success, collisions, limit violations and drops; the success rate again
-//! per stratum and per scene. Derived from the journals alone.
+//! navigation, time to success, collisions, contact impulses, limit violations and drops; the
+//! success rate again per stratum and per scene. Derived from the journals alone.
 
 use super::run::{EpisodeJournal, Measures, Outcome};
 use crate::journal::round4;
@@ -33,6 +33,12 @@ pub struct ActionReport {
     pub seconds_to_success: Option<f64>,
     /// Mean physics steps per episode in which the base touched an obstacle.
     pub collision_steps: Option<f64>,
+    /// Mean contact impulse per episode between the base or finger pads and the world, N·s.
+    #[serde(default)]
+    pub contact_impulse: Option<f64>,
+    /// Mean over episodes of each one's largest contact force on the base and pads, N.
+    #[serde(default)]
+    pub peak_contact_force: Option<f64>,
     /// Mean ticks per episode whose command broke a velocity or joint limit.
     pub limit_ticks: Option<f64>,
     /// Objects that slipped or dropped out of the closed hand, in all.
@@ -62,6 +68,8 @@ struct Tally {
     spl: Vec<f64>,
     seconds: Vec<f64>,
     collisions: u64,
+    impulse: f64,
+    peak_force: f64,
     limits: u64,
     drops: u64,
     invalid: u64,
@@ -81,6 +89,8 @@ impl Tally {
         self.spl.extend(m.spl);
         self.seconds.extend(m.seconds_to_success);
         self.collisions += m.collision_steps;
+        self.impulse += m.contact_impulse;
+        self.peak_force += m.peak_contact_force;
         self.limits += u64::from(m.base_limit_ticks + m.arm_limit_ticks + m.non_finite_ticks);
         self.drops += u64::from(m.drops);
     }
@@ -99,7 +109,11 @@ fn mean(values: &[f64]) -> Option<f64> {
 }
 
 fn per_run(total: u64, runs: u64) -> Option<f64> {
-    (runs > 0).then(|| round4(total as f64 / runs as f64))
+    mean_of(total as f64, runs)
+}
+
+fn mean_of(total: f64, runs: u64) -> Option<f64> {
+    (runs > 0).then(|| round4(total / runs as f64))
 }
 
 /// Scores journals, one report per action present, in the order of [`Action::ALL`].
@@ -145,6 +159,8 @@ pub fn score(journals: &[EpisodeJournal]) -> Vec<ActionReport> {
                 spl: mean(&all.spl),
                 seconds_to_success: mean(&all.seconds),
                 collision_steps: per_run(all.collisions, all.runs),
+                contact_impulse: mean_of(all.impulse, all.runs),
+                peak_contact_force: mean_of(all.peak_force, all.runs),
                 limit_ticks: per_run(all.limits, all.runs),
                 drops: all.drops,
                 strata: groups(&strata),
@@ -159,8 +175,17 @@ pub fn render(reports: &[ActionReport]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<24} {:>5} {:>7} {:>15} {:>6} {:>7} {:>8} {:>8} {:>5}",
-        "action / group", "n", "SR", "95% interval", "SPL", "t (s)", "coll/ep", "limit/ep", "drops"
+        "{:<24} {:>5} {:>7} {:>15} {:>6} {:>7} {:>8} {:>8} {:>8} {:>5}",
+        "action / group",
+        "n",
+        "SR",
+        "95% interval",
+        "SPL",
+        "t (s)",
+        "coll/ep",
+        "N·s/ep",
+        "limit/ep",
+        "drops"
     );
     let figure = |v: Option<f64>, digits: usize| match v {
         Some(v) => format!("{v:.digits$}"),
@@ -181,11 +206,12 @@ pub fn render(reports: &[ActionReport]) -> String {
         };
         let _ = writeln!(
             out,
-            "{name:<24} {:>5} {sr:>7} {interval:>15} {:>6} {:>7} {:>8} {:>8} {:>5}",
+            "{name:<24} {:>5} {sr:>7} {interval:>15} {:>6} {:>7} {:>8} {:>8} {:>8} {:>5}",
             report.episodes,
             figure(report.spl, 3),
             figure(report.seconds_to_success, 1),
             figure(report.collision_steps, 1),
+            figure(report.contact_impulse, 2),
             figure(report.limit_ticks, 1),
             report.drops,
         );
@@ -205,4 +231,61 @@ pub fn render(reports: &[ActionReport]) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::journal::Execution;
+    use crate::skillbench::Episode;
+    use crate::world::WorldSettings;
+
+    fn journal(id: &str, measures: Measures) -> EpisodeJournal {
+        EpisodeJournal {
+            episode: Episode {
+                id: id.to_string(),
+                action: Action::Open,
+                scene: "apartment".to_string(),
+                start: [0.0; 3],
+                initial: Default::default(),
+                target: "fridge".to_string(),
+                place: None,
+                stratum: "revolute".to_string(),
+                geodesic: None,
+                clutter: None,
+            },
+            skill: "open".to_string(),
+            world: WorldSettings::default(),
+            seed: 1,
+            outcome: Outcome::Ran {
+                execution: Execution {
+                    attempts: vec![],
+                    success: measures.success,
+                    error: None,
+                    feedback: None,
+                },
+                measures,
+            },
+        }
+    }
+
+    #[test]
+    fn contact_figures_are_means_over_the_episodes_that_ran() {
+        let rammed = Measures {
+            success: true,
+            contact_impulse: 3.0,
+            peak_contact_force: 40.0,
+            ..Measures::default()
+        };
+        let gentle = Measures {
+            contact_impulse: 1.0,
+            peak_contact_force: 10.0,
+            ..Measures::default()
+        };
+        let reports = score(&[journal("open-0001", rammed), journal("open-0002", gentle)]);
+        let open = &reports[0];
+        assert_eq!(open.contact_impulse, Some(2.0));
+        assert_eq!(open.peak_contact_force, Some(25.0));
+        assert!(render(&reports).contains("N·s/ep"));
+    }
 }

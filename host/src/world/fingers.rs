@@ -174,16 +174,8 @@ impl Fingers {
     /// The objects one pad touches now.
     fn touching(world: &World, pad: ColliderHandle) -> Vec<EntityId> {
         let physics = &world.physics;
-        physics
-            .narrow_phase
-            .contact_pairs_with(pad)
-            .filter(|pair| pair.has_any_active_contact())
-            .filter_map(|pair| {
-                let other = if pair.collider1 == pad {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
+        super::contact::touching(physics, pad)
+            .filter_map(|(other, _)| {
                 let tag = physics.colliders.get(other)?.user_data;
                 (tag != NO_ENTITY).then_some(EntityId(tag as u32))
             })
@@ -346,5 +338,27 @@ mod tests {
             after[2] < center[2] + 0.02,
             "lifted by one finger: {after:?}"
         );
+    }
+
+    /// Closed fingers pressed sideways into the apple.
+    fn pushed_apple(exempt: bool) -> super::super::ContactLoad {
+        let (mut world, apple) = at_the_counter();
+        let center = world.entity_box(apple).center;
+        swing_to(&mut world, [center[0] - 0.2, center[1] + 0.15, center[2]]);
+        wait(&mut world, GripperCommand::Close, 30);
+        move_to(&mut world, [center[0] - 0.2, center[1], center[2]], 30);
+        world.reset_contacts(exempt.then_some(apple));
+        move_to(&mut world, [center[0] - 0.02, center[1], center[2]], 40);
+        world.robot().contacts
+    }
+
+    #[test]
+    fn pads_pushing_what_they_do_not_hold_are_charged_its_contact_impulse() {
+        let pushed = pushed_apple(false);
+        assert!(pushed.impulse > 0.01, "{pushed:?}");
+        assert!(pushed.peak_force > 1.0, "{pushed:?}");
+        // The object the skill is meant to handle is exempt.
+        let meant = pushed_apple(true);
+        assert_eq!(meant.impulse, 0.0, "{meant:?}");
     }
 }

@@ -155,18 +155,9 @@ impl World {
         };
         let colliders = physics.bodies.get(body).map_or(&[][..], |b| b.colliders());
         for &collider in colliders {
-            let touching = physics
-                .narrow_phase
-                .contact_pairs_with(collider)
-                .filter(|pair| pair.has_any_active_contact());
-            for pair in touching {
-                let other = if pair.collider1 == collider {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
+            for (other, impulse) in super::contact::touching(physics, collider) {
                 match pads.iter().position(|&p| p == other) {
-                    Some(i) => contacts.pads[i] += pair.total_impulse_magnitude(),
+                    Some(i) => contacts.pads[i] += impulse,
                     None => contacts.other = true,
                 }
             }

@@ -5,6 +5,7 @@
 //! physics, and everything they and the planner observe is read back through the query methods.
 
 mod build;
+mod contact;
 mod fingers;
 pub mod geometry;
 pub mod grid;
@@ -18,6 +19,7 @@ pub mod scenery;
 pub mod settings;
 mod step;
 
+pub use contact::ContactLoad;
 pub use initial::{InitialState, InitialStateError};
 pub use robot::{CommandReport, RobotState};
 pub use settings::{NoiseSettings, Profile, WorldSettings};

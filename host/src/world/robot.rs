@@ -59,6 +59,8 @@ pub struct RobotState {
     /// Physics steps in which the moving base touched an obstacle (the sliding controller
     /// stopped or deflected it).
     pub collision_steps: u64,
+    /// What the base and finger pads have exchanged with the world through contacts.
+    pub contacts: super::ContactLoad,
     pub(crate) base_body: RigidBodyHandle,
     pub(crate) gripper_body: RigidBodyHandle,
     pub(crate) base_command: [f64; 2],
@@ -115,6 +117,7 @@ impl RobotState {
             path_length: 0.0,
             trail: vec![[start[0], start[1]]],
             collision_steps: 0,
+            contacts: super::ContactLoad::default(),
             base_body,
             gripper_body,
             base_command: [0.0, 0.0],

@@ -72,9 +72,10 @@ impl World {
         self.pull_handle();
         let started = Instant::now();
         self.physics.step();
-        self.hold_by_static_friction(dt as f32);
         self.stats.physics_nanos += started.elapsed().as_nanos() as u64;
         self.stats.physics_steps += 1;
+        self.hold_by_static_friction(dt as f32);
+        self.measure_contacts(dt);
         self.enforce_grasp_limits();
         self.update_pinch();
     }
