@@ -21,6 +21,8 @@ that a plugin is a few lines::
   :func:`decode_depth`, :func:`rgb_at` and :func:`depth_at` read them, :func:`back_project`
   turns a pixel and its depth into a base-frame point through the request's ``camera`` model,
   and :func:`detection_center` gives the centre of the detector's box.
+* Profiles (API 0.5): ``run_skill(..., profiles=["emmoe", "realistic"])`` declares the execution
+  profiles conformance runs the skill under.
 
 Requests and results are the JSON (serde) forms of the Rust types in ``homie-plugin-api``: plain
 dicts, lists, strings and numbers. While a plugin runs, ``sys.stdout`` is redirected to stderr, so
@@ -59,7 +61,7 @@ __all__ = [
 ]
 
 #: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
-API_VERSION = {"major": 0, "minor": 4}
+API_VERSION = {"major": 0, "minor": 5}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
 #: The newest protocol version spoken here, sent in ``hello`` to a host that speaks it.
@@ -348,7 +350,8 @@ def run_planner(plan, *, name, version="0.1.0", privileged=False, goal_informed=
     return _serve("planner", info, {"begin_trial": begin_handler, "plan": plan_handler})
 
 
-def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera=None):
+def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera=None,
+              profiles=None):
     """Serves a skill until the host closes stdin.
 
     ``skill.begin(request)`` gets a ``SkillRequest`` dict at the start of each attempt;
@@ -362,6 +365,11 @@ def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera
     ``{"width": W, "height": H, "every_ticks": N}`` (16 to 640 pixels a side, at most 640 × 480
     pixels, a frame every 1 to 30 ticks); the granted model comes in ``request["camera"]`` and
     the frames in ``observation["camera"]``. Either goes into the skill's info only when set.
+
+    API 0.5: ``profiles`` names the execution profiles the skill is meant to work under
+    (``["emmoe", "realistic"]``; the names of ``[world] profile``); ``homie conformance`` runs
+    its cases under each. Unset, the host assumes ``emmoe``, and ``perception`` too when
+    ``perception=True``.
     """
     canonical = []
     for action in actions:
@@ -373,6 +381,10 @@ def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera
             raise ValueError("camera must be a dict with width, height and every_ticks: %r"
                              % (camera,))
         camera = {key: int(camera[key]) for key in ("width", "height", "every_ticks")}
+    if profiles is not None:
+        if isinstance(profiles, str) or not all(isinstance(p, str) for p in profiles):
+            raise ValueError("profiles must be a list of profile names: %r" % (profiles,))
+        profiles = list(profiles)
 
     def step_handler(observation):
         result = skill.step(observation)
@@ -395,6 +407,8 @@ def run_skill(skill, *, name, actions, version="0.1.0", perception=False, camera
         info["perception"] = True
     if camera is not None:
         info["camera"] = camera
+    if profiles:
+        info["profiles"] = profiles
     return _serve("skill", info, {"begin": begin_handler, "step": step_handler, "end": end_handler})
 
 

@@ -252,6 +252,11 @@ class HelperTest(unittest.TestCase):
             with self.assertRaises(ValueError):
                 homie_plugin.run_skill(object(), name="x", actions=["Go to"], camera=camera)
 
+    def test_run_skill_checks_its_profiles(self):
+        for profiles in ("realistic", ["emmoe", 3]):
+            with self.assertRaises(ValueError):
+                homie_plugin.run_skill(object(), name="x", actions=["Go to"], profiles=profiles)
+
     def test_framing_choice(self):
         choose = homie_plugin.framing_from_args
         self.assertEqual(choose([], {}), "lines")
@@ -281,6 +286,20 @@ class ProtocolTest(PluginTest):
         self.assertEqual(hello["kind"], "skill")
         self.assertEqual(hello["info"], {"name": "py-go-to", "version": "0.1.0",
                                          "api_version": homie_plugin.API_VERSION, "actions": ["Go to"]})
+        self.assertEqual(plugin.close(), 0)
+
+    def test_declared_profiles_reach_the_info(self):
+        path = self.write_script("""
+            from homie_plugin import run_skill
+            class Still:
+                def begin(self, request):
+                    pass
+                def step(self, observation):
+                    return {"status": "running"}
+            run_skill(Still(), name="still", actions=["Pick"], profiles=["emmoe", "realistic"])
+        """)
+        plugin = self.spawn(path)
+        self.assertEqual(plugin.result("hello", HELLO)["info"]["profiles"], ["emmoe", "realistic"])
         self.assertEqual(plugin.close(), 0)
 
     def test_perception_skill_hello(self):

@@ -79,8 +79,9 @@ impl std::fmt::Display for ApiVersion {
 /// their truncation ([`PlanResponse::usage`], [`PlanResponse::truncated`]); 0.4 added the
 /// perception observation ([`SkillInfo::perception`], [`SkillRequest::observation`]), the head
 /// camera ([`SkillInfo::camera`], [`SkillObservation::camera`]) and the detector
-/// ([`SkillObservation::detection`]): the [`perception`] module.
-pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 4 };
+/// ([`SkillObservation::detection`]): the [`perception`] module; 0.5 added the execution
+/// profiles a skill declares ([`SkillInfo::profiles`]), which conformance runs it under.
+pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 5 };
 
 /// Rate at which skills are stepped, in Hz.
 pub const CONTROL_HZ: u32 = 30;

@@ -31,9 +31,27 @@ pub struct SkillInfo {
     /// [`SkillObservation::camera`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraRequest>,
+    /// The execution profiles (`[world] profile` names: `emmoe`, `realistic`, `perception`) the
+    /// skill is meant to work under (API 0.5); `homie conformance` runs its cases under each.
+    /// Empty (or absent, before 0.5): [`SkillInfo::declared_profiles`]' default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub profiles: Vec<String>,
 }
 
 impl SkillInfo {
+    /// The profiles the skill works under: [`SkillInfo::profiles`] when it names any, else
+    /// `emmoe`, and `perception` too for a skill that takes the perception observation.
+    pub fn declared_profiles(&self) -> Vec<String> {
+        if !self.profiles.is_empty() {
+            return self.profiles.clone();
+        }
+        let mut profiles = vec!["emmoe".to_string()];
+        if self.perception {
+            profiles.push("perception".to_string());
+        }
+        profiles
+    }
+
     /// A skill of this API version for `actions` that takes the privileged observation and no
     /// camera.
     pub fn new(name: impl Into<String>, version: impl Into<String>, actions: Vec<Action>) -> Self {
@@ -44,6 +62,7 @@ impl SkillInfo {
             actions,
             perception: false,
             camera: None,
+            profiles: Vec::new(),
         }
     }
 }

@@ -6,9 +6,13 @@ use homie_plugin_api::{
     TargetInfo,
 };
 
-/// The description of a built-in skill.
+/// The description of a built-in skill: one that works with the privileged observation under
+/// both grasps, with noise or without (`emmoe` and `realistic`).
 pub(crate) fn info(name: &str, actions: Vec<Action>) -> SkillInfo {
-    SkillInfo::new(name, env!("CARGO_PKG_VERSION"), actions)
+    SkillInfo {
+        profiles: vec!["emmoe".to_string(), "realistic".to_string()],
+        ..SkillInfo::new(name, env!("CARGO_PKG_VERSION"), actions)
+    }
 }
 
 /// Why an observation cannot be used, if it cannot.

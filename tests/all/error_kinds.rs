@@ -35,14 +35,7 @@ struct Deliberate;
 
 impl Skill for Deliberate {
     fn info(&self) -> SkillInfo {
-        SkillInfo {
-            name: "deliberate".into(),
-            version: "0".into(),
-            api_version: API_VERSION,
-            actions: vec![Action::Pick],
-            perception: false,
-            camera: None,
-        }
+        SkillInfo::new("deliberate", "0", vec![Action::Pick])
     }
     fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {
         Ok(())

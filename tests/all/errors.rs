@@ -5,8 +5,8 @@ use homie::journal::{EndReason, JournalLine};
 use homie::trial::{TrialOutput, TrialSettings};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::{
-    API_VERSION, Action, GripperCommand, PluginError, Skill, SkillCommand, SkillInfo,
-    SkillObservation, SkillRequest,
+    Action, GripperCommand, PluginError, Skill, SkillCommand, SkillInfo, SkillObservation,
+    SkillRequest,
 };
 use homie_tests::{
     answer, builtin_skills, bundled_task, exact_settings, rounds, run_scripted, skills_with,
@@ -288,14 +288,7 @@ struct GiveUpPut;
 struct DropPut;
 
 fn put_info(name: &str) -> SkillInfo {
-    SkillInfo {
-        name: name.to_string(),
-        version: "0".to_string(),
-        api_version: API_VERSION,
-        actions: vec![Action::Put],
-        perception: false,
-        camera: None,
-    }
+    SkillInfo::new(name, "0", vec![Action::Put])
 }
 
 impl Skill for GiveUpPut {

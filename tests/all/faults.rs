@@ -17,14 +17,7 @@ struct PanickingNavigate;
 
 impl Skill for PanickingNavigate {
     fn info(&self) -> SkillInfo {
-        SkillInfo {
-            name: "navigate".to_string(),
-            version: "0".to_string(),
-            api_version: API_VERSION,
-            actions: vec![Action::GoTo],
-            perception: false,
-            camera: None,
-        }
+        SkillInfo::new("navigate", "0", vec![Action::GoTo])
     }
     fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {
         Ok(())

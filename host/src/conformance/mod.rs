@@ -263,6 +263,7 @@ mod tests {
                 actions: vec![homie_plugin_api::Action::Pick],
                 perception: false,
                 camera: None,
+                profiles: Vec::new(),
             }
         }
         fn begin(
@@ -291,6 +292,77 @@ mod tests {
             .find(|c| c.name.contains("episodes"))
             .expect("an episodes check");
         assert_eq!(episodes.verdict, Verdict::Fail, "{}", report.table());
+    }
+
+    /// The built-in pick, declaring the profiles it is given.
+    struct Declaring(Vec<&'static str>, homie_skills::Pick);
+
+    impl homie_plugin_api::Skill for Declaring {
+        fn info(&self) -> homie_plugin_api::SkillInfo {
+            homie_plugin_api::SkillInfo {
+                profiles: self.0.iter().map(|p| p.to_string()).collect(),
+                ..self.1.info()
+            }
+        }
+        fn begin(
+            &mut self,
+            request: &homie_plugin_api::SkillRequest,
+        ) -> Result<(), homie_plugin_api::PluginError> {
+            self.1.begin(request)
+        }
+        fn step(
+            &mut self,
+            observation: &homie_plugin_api::SkillObservation,
+        ) -> Result<homie_plugin_api::SkillCommand, homie_plugin_api::PluginError> {
+            self.1.step(observation)
+        }
+        fn end(&mut self) {
+            self.1.end()
+        }
+    }
+
+    fn declaring(profiles: Vec<&'static str>) -> Report {
+        let skill = Declaring(profiles, homie_skills::Pick::new());
+        check(
+            &mut Subject::Skill(Box::new(skill)),
+            &shared_process_budgets(),
+        )
+    }
+
+    #[test]
+    fn the_cases_run_under_every_declared_profile() {
+        let report = declaring(vec!["realistic"]);
+        assert!(report.passed, "{}", report.table());
+        let names: Vec<&str> = report.checks.iter().map(|c| c.name.as_str()).collect();
+        assert!(
+            names.contains(&"pick [realistic]: pick the block from the table"),
+            "{names:?}"
+        );
+        assert!(
+            !names.contains(&"pick: pick the block from the table"),
+            "emmoe not declared"
+        );
+        // Nothing declared: emmoe alone.
+        let plain = declaring(vec![]);
+        assert!(
+            plain.checks.iter().all(|c| !c.name.contains('[')),
+            "{}",
+            plain.table()
+        );
+    }
+
+    #[test]
+    fn an_unknown_profile_fails_the_battery_naming_it() {
+        let report = declaring(vec!["emmoe", "underwater"]);
+        assert!(!report.passed);
+        let profiles = report.checks.iter().find(|c| c.name == "profiles");
+        let profiles = profiles.expect("a profiles check");
+        assert_eq!(profiles.verdict, Verdict::Fail);
+        assert!(
+            profiles.detail.contains("`underwater`"),
+            "{}",
+            profiles.detail
+        );
     }
 
     #[test]

@@ -8,9 +8,9 @@ use crate::pipeline::checks::Grounded;
 use crate::pipeline::execute::{ExecutionLimits, execute};
 use crate::plugins::guarded;
 use crate::scene::Scene;
-use crate::world::World;
+use crate::world::{Profile, World};
 use homie_plugin_api::{
-    API_VERSION, Action, RobotSpec, Skill, SkillObservation, SkillRequest, Subtask,
+    API_VERSION, Action, RobotSpec, Skill, SkillInfo, SkillObservation, SkillRequest, Subtask,
 };
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
@@ -135,8 +135,11 @@ fn run_case(
     case: &Case,
     skill: &mut dyn Skill,
     budgets: &Budgets,
+    profile: Profile,
 ) -> Result<(Execution, Vec<String>, Vec<std::time::Duration>), String> {
-    let mut world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
+    let robot = RobotSpec::default();
+    let settings = profile.settings();
+    let mut world = World::with_settings(Arc::clone(scene), robot, case.start, settings, 7);
     let limits = limits(budgets);
     for step in &case.setup {
         let name = match step.action {
@@ -229,7 +232,145 @@ fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObse
     Some((request, world.skill_observation(0, target, place)))
 }
 
-/// Runs the battery on a skill.
+/// The profiles a skill declares ([`SkillInfo::declared_profiles`]), or which names are unknown.
+fn declared_profiles(info: &SkillInfo) -> Result<Vec<Profile>, String> {
+    let names = info.declared_profiles();
+    let unknown: Vec<&str> = names
+        .iter()
+        .filter(|n| Profile::named(n).is_none())
+        .map(String::as_str)
+        .collect();
+    if !unknown.is_empty() {
+        return Err(format!(
+            "unknown profile `{}` (known: {})",
+            unknown.join("`, `"),
+            Profile::names()
+        ));
+    }
+    let mut profiles: Vec<Profile> = names.iter().filter_map(|n| Profile::named(n)).collect();
+    profiles.dedup();
+    Ok(profiles)
+}
+
+/// The cases of the battery under one profile.
+struct Battery<'a> {
+    scene: &'a Arc<Scene>,
+    budgets: &'a Budgets,
+    profile: Profile,
+}
+
+impl Battery<'_> {
+    /// A check's label: the action, and the profile unless it is `emmoe`.
+    fn label(&self, action: Action) -> String {
+        match self.profile {
+            Profile::Emmoe => action.lower().to_string(),
+            other => format!("{} [{}]", action.lower(), other.name()),
+        }
+    }
+
+    /// The success and the failure case of `action`, with their checks, when the skill
+    /// declares the action.
+    fn run(
+        &self,
+        skill: &mut dyn Skill,
+        action: Action,
+        info: &SkillInfo,
+        checks: &mut Vec<Check>,
+        durations: &mut Vec<std::time::Duration>,
+    ) {
+        let label = self.label(action);
+        let Some((ok, fail)) = cases(action) else {
+            return;
+        };
+        if !info.actions.contains(&action) {
+            if self.profile == Profile::Emmoe {
+                checks.push(Check::skip(
+                    format!("{label}: {}", ok.what),
+                    "action not declared",
+                ));
+            }
+            return;
+        }
+        self.success_case(skill, &ok, &label, checks, durations);
+        self.failure_case(skill, &fail, &label, checks, durations);
+    }
+
+    /// The success case: it succeeds, within limits, the same way twice.
+    fn success_case(
+        &self,
+        skill: &mut dyn Skill,
+        ok: &Case,
+        label: &str,
+        checks: &mut Vec<Check>,
+        durations: &mut Vec<std::time::Duration>,
+    ) {
+        let (scene, budgets, profile) = (self.scene, self.budgets, self.profile);
+        let (execution, commands, times) = match run_case(scene, ok, skill, budgets, profile) {
+            Ok(run) => run,
+            Err(setup) => {
+                checks.push(Check::new(format!("{label}: {}", ok.what), false, setup));
+                return;
+            }
+        };
+        let attempt = execution.attempts.first();
+        let ticks = attempt.map_or(0, |a| a.ticks);
+        checks.push(Check::new(
+            format!("{label}: {}", ok.what),
+            execution.success,
+            attempt.map_or("no attempt".to_string(), |a| {
+                let reason = a.reason.as_ref().map(|r| format!(": {r}"));
+                format!("{ticks} ticks, {:?}{}", a.end, reason.unwrap_or_default())
+            }),
+        ));
+        let clamped = attempt.map_or(0, |a| a.clamped_ticks);
+        checks.push(Check::new(
+            format!("{label}: commands within limits"),
+            clamped == 0,
+            format!("{clamped} of {ticks} ticks clamped"),
+        ));
+        durations.extend(times);
+        let again = run_case(scene, ok, skill, budgets, profile).map(|(_, c, _)| c);
+        checks.push(Check::new(
+            format!("{label}: deterministic"),
+            again.as_ref() == Ok(&commands),
+            format!("{} commands replayed", commands.len()),
+        ));
+    }
+
+    /// The failure case: the skill reports failure rather than succeeding or timing out.
+    fn failure_case(
+        &self,
+        skill: &mut dyn Skill,
+        fail: &Case,
+        label: &str,
+        checks: &mut Vec<Check>,
+        durations: &mut Vec<std::time::Duration>,
+    ) {
+        let name = format!("{label}: fails cleanly on {}", fail.what);
+        match run_case(self.scene, fail, skill, self.budgets, self.profile) {
+            Ok((execution, _, times)) => {
+                durations.extend(times);
+                let end = execution.attempts.first().map(|a| a.end.clone());
+                let passed = !execution.success && end == Some(AttemptEnd::Failed);
+                let detail = match (&end, execution.success) {
+                    (_, true) => "succeeded on an impossible case".to_string(),
+                    (Some(AttemptEnd::Failed), _) => "reported failure".to_string(),
+                    (Some(AttemptEnd::Timeout), _) => {
+                        "ran out of time instead of reporting failure".to_string()
+                    }
+                    (Some(other), _) => format!("ended {other:?}"),
+                    (None, _) => "no attempt".to_string(),
+                };
+                checks.push(Check::new(name, passed, detail));
+            }
+            Err(setup) => checks.push(Check::new(name, false, setup)),
+        }
+    }
+}
+
+/// Runs the battery on a skill: its metadata, then every declared action's success and
+/// failure case under every profile it declares ([`SkillInfo::declared_profiles`]; `emmoe`
+/// first when declared), then hostile observations, memory and latency under `emmoe`.
 pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
     let info = match guarded(|| skill.info()) {
         Ok(info) => info,
@@ -272,84 +413,32 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             return Report::new(info.name, "skill", checks, None, None);
         }
     };
+    let profiles = match declared_profiles(&info) {
+        Ok(profiles) => {
+            let names: Vec<&str> = profiles.iter().map(|p| p.name()).collect();
+            checks.push(Check::new("profiles", true, names.join(", ")));
+            profiles
+        }
+        Err(unknown) => {
+            checks.push(Check::new("profiles", false, unknown));
+            vec![Profile::Emmoe]
+        }
+    };
     let mut durations = Vec::new();
-    for action in [
-        Action::GoTo,
-        Action::Pick,
-        Action::Put,
-        Action::Open,
-        Action::Close,
-    ] {
-        let label = action.lower();
-        let Some((ok, fail)) = cases(action) else {
-            continue;
-        };
-        if !info.actions.contains(&action) {
-            checks.push(Check::skip(
-                format!("{label}: {}", ok.what),
-                "action not declared",
-            ));
-            continue;
-        }
-        match run_case(&scene, &ok, skill, budgets) {
-            Ok((execution, commands, times)) => {
-                let attempt = execution.attempts.first();
-                let ticks = attempt.map_or(0, |a| a.ticks);
-                checks.push(Check::new(
-                    format!("{label}: {}", ok.what),
-                    execution.success,
-                    attempt.map_or("no attempt".to_string(), |a| {
-                        format!(
-                            "{ticks} ticks, {:?}{}",
-                            a.end,
-                            a.reason
-                                .as_ref()
-                                .map(|r| format!(": {r}"))
-                                .unwrap_or_default()
-                        )
-                    }),
-                ));
-                let clamped = attempt.map_or(0, |a| a.clamped_ticks);
-                checks.push(Check::new(
-                    format!("{label}: commands within limits"),
-                    clamped == 0,
-                    format!("{clamped} of {ticks} ticks clamped"),
-                ));
-                durations.extend(times);
-                let again = run_case(&scene, &ok, skill, budgets).map(|(_, c, _)| c);
-                checks.push(Check::new(
-                    format!("{label}: deterministic"),
-                    again.as_ref() == Ok(&commands),
-                    format!("{} commands replayed", commands.len()),
-                ));
-            }
-            Err(setup) => checks.push(Check::new(format!("{label}: {}", ok.what), false, setup)),
-        }
-        match run_case(&scene, &fail, skill, budgets) {
-            Ok((execution, _, times)) => {
-                durations.extend(times);
-                let end = execution.attempts.first().map(|a| a.end.clone());
-                let passed = !execution.success && end == Some(AttemptEnd::Failed);
-                let detail = match (&end, execution.success) {
-                    (_, true) => "succeeded on an impossible case".to_string(),
-                    (Some(AttemptEnd::Failed), _) => "reported failure".to_string(),
-                    (Some(AttemptEnd::Timeout), _) => {
-                        "ran out of time instead of reporting failure".to_string()
-                    }
-                    (Some(other), _) => format!("ended {other:?}"),
-                    (None, _) => "no attempt".to_string(),
-                };
-                checks.push(Check::new(
-                    format!("{label}: fails cleanly on {}", fail.what),
-                    passed,
-                    detail,
-                ));
-            }
-            Err(setup) => checks.push(Check::new(
-                format!("{label}: fails cleanly on {}", fail.what),
-                false,
-                setup,
-            )),
+    for profile in profiles {
+        for action in [
+            Action::GoTo,
+            Action::Pick,
+            Action::Put,
+            Action::Open,
+            Action::Close,
+        ] {
+            let battery = Battery {
+                scene: &scene,
+                budgets,
+                profile,
+            };
+            battery.run(skill, action, &info, &mut checks, &mut durations);
         }
     }
     let declared = info.actions.iter().copied().find(|a| *a != Action::End);

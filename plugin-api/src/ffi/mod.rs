@@ -86,7 +86,7 @@
 //! impl Skill for StandStill {
 //!     fn info(&self) -> SkillInfo {
 //!         # SkillInfo { name: "still".into(), version: "1".into(), api_version: API_VERSION,
-//!         #     actions: vec![Action::GoTo], perception: false, camera: None }
+//!         #     actions: vec![Action::GoTo], perception: false, camera: None, profiles: vec![] }
 //!         // …
 //!     }
 //!     fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {

@@ -24,6 +24,7 @@ impl Skill for Echo {
             actions: vec![Action::Pick, Action::GoTo],
             perception: false,
             camera: None,
+            profiles: Vec::new(),
         }
     }
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {

@@ -156,6 +156,7 @@ mod tests {
                 actions: vec![Action::Pick],
                 perception: false,
                 camera: None,
+                profiles: Vec::new(),
             }
         }
         fn begin(&mut self, _: &SkillRequest) -> Result<(), PluginError> {

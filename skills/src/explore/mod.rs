@@ -109,6 +109,7 @@ impl Skill for Explore {
         SkillInfo {
             perception: true,
             camera: Some(CAMERA),
+            profiles: vec!["emmoe".to_string(), "perception".to_string()],
             ..info("explore", vec![Action::GoTo])
         }
     }
