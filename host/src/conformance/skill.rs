@@ -384,28 +384,7 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             );
         }
     };
-    let mut checks = vec![
-        Check::new(
-            "metadata",
-            !info.name.trim().is_empty()
-                && !info.actions.is_empty()
-                && !info.actions.contains(&Action::End),
-            format!(
-                "name `{}`, actions {}",
-                info.name,
-                info.actions
-                    .iter()
-                    .map(|a| a.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ),
-        Check::new(
-            "api version",
-            API_VERSION.accepts(info.api_version),
-            format!("plugin {} / host {API_VERSION}", info.api_version),
-        ),
-    ];
+    let mut checks = metadata_checks(&info);
     let scene = match micro_scene() {
         Ok(scene) => Arc::new(scene),
         Err(error) => {
@@ -413,7 +392,52 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             return Report::new(info.name, "skill", checks, None, None);
         }
     };
-    let profiles = match declared_profiles(&info) {
+    let mut durations = Vec::new();
+    for profile in profile_check(&info, &mut checks) {
+        let battery = Battery {
+            scene: &scene,
+            budgets,
+            profile,
+        };
+        for action in [
+            Action::GoTo,
+            Action::Pick,
+            Action::Put,
+            Action::Open,
+            Action::Close,
+        ] {
+            battery.run(skill, action, &info, &mut checks, &mut durations);
+        }
+    }
+    let memory = robustness_checks(skill, &scene, &info, budgets, &mut checks);
+    let (latency, check) = latency_check("step latency", &durations, budgets);
+    checks.extend(check);
+    Report::new(info.name, "skill", checks, latency, memory)
+}
+
+/// The `metadata` and `api version` checks.
+fn metadata_checks(info: &SkillInfo) -> Vec<Check> {
+    let actions: Vec<&str> = info.actions.iter().map(|a| a.as_str()).collect();
+    vec![
+        Check::new(
+            "metadata",
+            !info.name.trim().is_empty()
+                && !info.actions.is_empty()
+                && !info.actions.contains(&Action::End),
+            format!("name `{}`, actions {}", info.name, actions.join(", ")),
+        ),
+        Check::new(
+            "api version",
+            API_VERSION.accepts(info.api_version),
+            format!("plugin {} / host {API_VERSION}", info.api_version),
+        ),
+    ]
+}
+
+/// The `profiles` check; the profiles to run the cases under (`emmoe` alone when a declared
+/// one is unknown).
+fn profile_check(info: &SkillInfo, checks: &mut Vec<Check>) -> Vec<Profile> {
+    match declared_profiles(info) {
         Ok(profiles) => {
             let names: Vec<&str> = profiles.iter().map(|p| p.name()).collect();
             checks.push(Check::new("profiles", true, names.join(", ")));
@@ -423,72 +447,61 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             checks.push(Check::new("profiles", false, unknown));
             vec![Profile::Emmoe]
         }
-    };
-    let mut durations = Vec::new();
-    for profile in profiles {
-        for action in [
-            Action::GoTo,
-            Action::Pick,
-            Action::Put,
-            Action::Open,
-            Action::Close,
-        ] {
-            let battery = Battery {
-                scene: &scene,
-                budgets,
-                profile,
-            };
-            battery.run(skill, action, &info, &mut checks, &mut durations);
-        }
     }
+}
+
+/// The `hostile observations` and `N episodes` checks, on the first declared action's
+/// canonical request; the resident memory growth the episodes measured.
+fn robustness_checks(
+    skill: &mut dyn Skill,
+    scene: &Arc<Scene>,
+    info: &SkillInfo,
+    budgets: &Budgets,
+    checks: &mut Vec<Check>,
+) -> Option<i64> {
     let declared = info.actions.iter().copied().find(|a| *a != Action::End);
-    let mut memory = None;
-    if let Some((request, observation)) = declared.and_then(|a| sample(&scene, a)) {
-        let mut crashed = Vec::new();
-        for (what, hostile) in hostile(&observation) {
-            let outcome = guarded(|| {
-                let _ = skill.begin(&request);
-                let result = skill.step(&hostile).map(|_| ());
-                skill.end();
-                result
-            });
-            if let Err(panic) = outcome {
-                crashed.push(format!("{what}: {panic}"));
-            }
-        }
-        checks.push(Check::new(
-            "hostile observations",
-            crashed.is_empty(),
-            if crashed.is_empty() {
-                "NaN, empty, extreme and infinite values handled".to_string()
-            } else {
-                crashed.join("; ")
-            },
-        ));
-        // A fault: a panic, or an error answered to the valid request or observations (a
-        // `failed` status is an answer, not a fault).
-        let run_episode = |skill: &mut dyn Skill| {
-            guarded(|| {
-                let mut answered = skill.begin(&request).is_ok();
-                for tick in 0..30 {
-                    if !answered {
-                        break;
-                    }
-                    let mut o = observation.clone();
-                    o.tick = tick;
-                    answered = skill.step(&o).is_ok();
-                }
-                skill.end();
-                answered
-            })
-        };
-        let (check, growth, _) = episodes(budgets, || {
-            run_episode(skill).is_ok_and(|answered| answered)
+    let (request, observation) = declared.and_then(|a| sample(scene, a))?;
+    let mut crashed = Vec::new();
+    for (what, hostile) in hostile(&observation) {
+        let outcome = guarded(|| {
+            let _ = skill.begin(&request);
+            let result = skill.step(&hostile).map(|_| ());
+            skill.end();
+            result
         });
-        memory = growth;
-        checks.push(check);
+        if let Err(panic) = outcome {
+            crashed.push(format!("{what}: {panic}"));
+        }
     }
-    let (latency, check) = latency_check("step latency", &durations, budgets);
-    checks.extend(check);
-    Report::new(info.name, "skill", checks, latency, memory)
+    checks.push(Check::new(
+        "hostile observations",
+        crashed.is_empty(),
+        if crashed.is_empty() {
+            "NaN, empty, extreme and infinite values handled".to_string()
+        } else {
+            crashed.join("; ")
+        },
+    ));
+    // A fault: a panic, or an error answered to the valid request or observations (a `failed`
+    // status is an answer, not a fault).
+    let run_episode = |skill: &mut dyn Skill| {
+        guarded(|| {
+            let mut answered = skill.begin(&request).is_ok();
+            for tick in 0..30 {
+                if !answered {
+                    break;
+                }
+                let mut o = observation.clone();
+                o.tick = tick;
+                answered = skill.step(&o).is_ok();
+            }
+            skill.end();
+            answered
+        })
+    };
+    let (check, growth, _) = episodes(budgets, || {
+        run_episode(skill).is_ok_and(|answered| answered)
+    });
+    checks.push(check);
+    growth
 }
