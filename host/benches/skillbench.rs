@@ -5,7 +5,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use homie::pipeline::verify::SuccessCriteria;
 use homie::scene::{self, Scene};
-use homie::skillbench::{BENCH_ACTIONS, action_key, generate, run_episode};
+use homie::skillbench::{BENCH_ACTIONS, EpisodeSet, action_key, generate, run_episode};
 use homie::trial::TrialSettings;
 use homie::world::Profile;
 use homie_plugin_api::RobotSpec;
@@ -32,50 +32,48 @@ fn bench_skillbench(c: &mut Criterion) {
         b.iter(|| generate(&scenes, &robot, &criteria, 2025, 40, &BENCH_ACTIONS))
     });
     let set = generate(&scenes, &robot, &criteria, 2025, 8, &BENCH_ACTIONS);
-    let settings = TrialSettings::default();
+    let privileged = TrialSettings::default();
     for action in BENCH_ACTIONS {
-        let episodes: Vec<_> = set.episodes.iter().filter(|e| e.action == action).collect();
         let name = match action {
             homie_plugin_api::Action::GoTo => "navigate",
             other => other.lower(),
         };
-        let mut skill =
-            homie_skills::builtin_skill(name).unwrap_or_else(|| panic!("built-in {name}"));
-        let mut next = 0;
-        group.bench_function(format!("episode_{}", action_key(action)), |b| {
-            b.iter(|| {
-                let episode = episodes[next % episodes.len()];
-                next += 1;
-                let scene = scenes
-                    .iter()
-                    .find(|s| s.name == episode.scene)
-                    .unwrap_or_else(|| panic!("scene {}", episode.scene));
-                run_episode(scene, episode, &settings, skill.as_mut(), name, 1)
-            })
-        });
+        let bench = format!("episode_{}", action_key(action));
+        bench_episodes(&mut group, &bench, &scenes, &set, action, name, &privileged);
     }
-    bench_physical_pick(&mut group, &scenes, &set);
-    group.finish();
-}
-
-/// A pick episode with the fingers (`realistic`): the stance search and the tuck included.
-fn bench_physical_pick(
-    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
-    scenes: &[Arc<Scene>],
-    set: &homie::skillbench::EpisodeSet,
-) {
-    let settings = TrialSettings {
+    // A pick with the fingers (`realistic`): the stance search and the tuck included.
+    let physical = TrialSettings {
         world: Profile::Realistic.settings(),
         ..TrialSettings::default()
     };
-    let episodes: Vec<_> = set
-        .episodes
-        .iter()
-        .filter(|e| e.action == homie_plugin_api::Action::Pick)
-        .collect();
-    let mut skill = homie_skills::builtin_skill("pick").expect("built-in pick");
+    let pick = homie_plugin_api::Action::Pick;
+    bench_episodes(
+        &mut group,
+        "episode_pick_physical",
+        &scenes,
+        &set,
+        pick,
+        "pick",
+        &physical,
+    );
+    group.finish();
+}
+
+/// Benchmarks one episode of `action` at a time, cycling through the set's, with the built-in
+/// skill `name` under `settings`.
+fn bench_episodes(
+    group: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    bench: &str,
+    scenes: &[Arc<Scene>],
+    set: &EpisodeSet,
+    action: homie_plugin_api::Action,
+    name: &str,
+    settings: &TrialSettings,
+) {
+    let episodes: Vec<_> = set.episodes.iter().filter(|e| e.action == action).collect();
+    let mut skill = homie_skills::builtin_skill(name).unwrap_or_else(|| panic!("built-in {name}"));
     let mut next = 0;
-    group.bench_function("episode_pick_physical", |b| {
+    group.bench_function(bench, |b| {
         b.iter(|| {
             let episode = episodes[next % episodes.len()];
             next += 1;
@@ -83,7 +81,7 @@ fn bench_physical_pick(
                 .iter()
                 .find(|s| s.name == episode.scene)
                 .unwrap_or_else(|| panic!("scene {}", episode.scene));
-            run_episode(scene, episode, &settings, skill.as_mut(), "pick", 1)
+            run_episode(scene, episode, settings, skill.as_mut(), name, 1)
         })
     });
 }
