@@ -106,7 +106,24 @@ pub fn load(path: &Path) -> Result<Vec<Task>, SourceError> {
             e
         }
     })?);
-    let names = Names::of_scene(&scene);
+    tasks_of(&source, &file, &scene)
+}
+
+/// Parses and validates the task file `source` against `scene`, whatever scene its `scene`
+/// field names (for task files compiled into the program, like conformance's suite slice).
+pub fn parse_with_scene(source: &Source, scene: &Arc<Scene>) -> Result<Vec<Task>, SourceError> {
+    let file: TaskFile = source.parse()?;
+    tasks_of(source, &file, scene)
+}
+
+/// The validated tasks of a parsed task file on its scene.
+fn tasks_of(
+    source: &Source,
+    file: &TaskFile,
+    scene: &Arc<Scene>,
+) -> Result<Vec<Task>, SourceError> {
+    let path = source.file.as_path();
+    let names = Names::of_scene(scene);
     let mut ids = BTreeSet::new();
     file.tasks
         .iter()
@@ -118,7 +135,7 @@ pub fn load(path: &Path) -> Result<Vec<Task>, SourceError> {
                     format!("task id `{}` is used twice", entry.id.get_ref()),
                 ));
             }
-            task(&source, entry, &scene, &names, path)
+            task(source, entry, scene, &names, path)
         })
         .collect()
 }

@@ -23,6 +23,9 @@ that a plugin is a few lines::
   and :func:`detection_center` gives the centre of the detector's box.
 * Profiles (API 0.5): ``run_skill(..., profiles=["emmoe", "realistic"])`` declares the execution
   profiles conformance runs the skill under.
+* Conventions (API 0.6): a Go to request's ``target["viewpoints"]`` lists up to 8 end poses
+  ``[x, y, yaw]`` from which the built-in skills take over; ``joint["front"]`` is a door's or
+  drawer's opening direction; ``surface["on_link"]`` marks a drawer's floor.
 
 Requests and results are the JSON (serde) forms of the Rust types in ``homie-plugin-api``: plain
 dicts, lists, strings and numbers. While a plugin runs, ``sys.stdout`` is redirected to stderr, so
@@ -61,7 +64,7 @@ __all__ = [
 ]
 
 #: The plugin API version this module speaks; keep in sync with ``plugin-api/src/lib.rs``.
-API_VERSION = {"major": 0, "minor": 5}
+API_VERSION = {"major": 0, "minor": 6}
 #: Protocol name sent in ``hello``.
 PROTOCOL = "homie-plugin"
 #: The newest protocol version spoken here, sent in ``hello`` to a host that speaks it.

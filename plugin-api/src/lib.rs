@@ -42,8 +42,8 @@ pub use planner::{
 };
 pub use skill::{
     ArmCommand, GraspModel, GraspRefusal, GripperCommand, GripperState, JointInfo, JointKind,
-    Lidar, OccupancyGrid, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
-    SkillStatus, Surface, TargetInfo, TargetKind, TargetState,
+    Lidar, MAX_VIEWPOINTS, OccupancyGrid, Skill, SkillCommand, SkillInfo, SkillObservation,
+    SkillRequest, SkillStatus, Surface, TargetInfo, TargetKind, TargetState,
 };
 
 use serde::{Deserialize, Serialize};
@@ -80,8 +80,10 @@ impl std::fmt::Display for ApiVersion {
 /// perception observation ([`SkillInfo::perception`], [`SkillRequest::observation`]), the head
 /// camera ([`SkillInfo::camera`], [`SkillObservation::camera`]) and the detector
 /// ([`SkillObservation::detection`]): the [`perception`] module; 0.5 added the execution
-/// profiles a skill declares ([`SkillInfo::profiles`]), which conformance runs it under.
-pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 5 };
+/// profiles a skill declares ([`SkillInfo::profiles`]), which conformance runs it under; 0.6
+/// added the conventions between skills to the contract: a door's or drawer's opening direction
+/// ([`JointInfo::front`]) and Go to's admissible end poses ([`TargetInfo::viewpoints`]).
+pub const API_VERSION: ApiVersion = ApiVersion { major: 0, minor: 6 };
 
 /// Rate at which skills are stepped, in Hz.
 pub const CONTROL_HZ: u32 = 30;

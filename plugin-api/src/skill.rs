@@ -111,6 +111,14 @@ pub struct JointInfo {
     pub closed_threshold: f64,
     /// Current handle position, world frame.
     pub handle: [f64; 3],
+    /// The opening direction (API 0.6): the horizontal unit vector along which the handle starts
+    /// to move when the closed joint opens, pointing out of the furniture towards where the
+    /// robot operates it. A drawer slides out along it; for a door it is the tangent of the
+    /// handle's circle at the closed position (within a few degrees of the panel's normal).
+    /// Derived from the joint's geometry, not from how a scene was authored. Absent from hosts
+    /// before 0.6 (compute it from `axis`, `anchor` and the handle at `lower` then).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub front: Option<[f64; 2]>,
 }
 
 /// A horizontal surface something can be put on: a receptacle top or a container's floor/shelf.
@@ -128,6 +136,12 @@ pub struct Surface {
     /// opened before anything on this surface can be reached. Added in API 0.2.
     #[serde(default)]
     pub closed: bool,
+    /// Whether the surface moves with the container's door or drawer (API 0.6): a drawer's
+    /// floor. It is `inside` like a fridge shelf, but once the drawer is open it is reached from
+    /// above (its `clearance` is the free height above it then), where a shelf is reached from
+    /// the front, under the shelf or top above it. Absent (false) from hosts before 0.6.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub on_link: bool,
     /// Free height above the plane, m.
     pub clearance: f64,
     /// Footprints of objects already on it: `[x, y, radius]` in the world frame.
@@ -156,7 +170,22 @@ pub struct TargetInfo {
     /// For objects: the surface it rests on, if any (its clearance tells whether a top-down
     /// approach fits).
     pub support: Option<Surface>,
+    /// Go to only, privileged observation only (API 0.6): admissible end poses `[x, y, yaw]`,
+    /// best first, at most [`MAX_VIEWPOINTS`], as Habitat gives navigation viewpoints. Each is a
+    /// base pose the robot can reach from where it stands at the attempt's start (on the
+    /// request's map, with the base's radius and a small margin), where the host's Go to check
+    /// passes, and from which the built-in skills perform every interaction the target affords:
+    /// in front of a door or drawer and outside a door's swing; beside furniture within
+    /// 0.40–0.75 m of its footprint (0.95 m when nothing nearer is free); inside a room, away
+    /// from its walls. The yaw faces the target's centre (rooms: any yaw passes; it faces the
+    /// room's centre). Empty when no such pose is reachable, for other actions, under perception,
+    /// and from hosts before 0.6.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub viewpoints: Vec<[f64; 3]>,
 }
+
+/// The most viewpoints a Go to request carries ([`TargetInfo::viewpoints`]).
+pub const MAX_VIEWPOINTS: usize = 8;
 
 /// A 2-D occupancy grid of the static scene at the base's height (articulated parts in their
 /// current state included, small objects excluded), not inflated.

@@ -51,6 +51,15 @@ pub fn front_normal(joint: &JointInfo, handle: [f64; 3]) -> Option<[f64; 2]> {
     }
 }
 
+/// The opening direction of the closed front: the request's [`JointInfo::front`] when the host
+/// gives a finite unit vector (API 0.6), else [`front_normal`] at the [`closed_handle`].
+pub fn closed_front(joint: &JointInfo) -> Option<[f64; 2]> {
+    joint
+        .front
+        .filter(|f| f[0].is_finite() && f[1].is_finite() && (f[0].hypot(f[1]) - 1.0).abs() < 1e-6)
+        .or_else(|| front_normal(joint, closed_handle(joint)))
+}
+
 /// Where the handle is with the joint at its lower (closed) limit: the furniture's front.
 pub fn closed_handle(joint: &JointInfo) -> [f64; 3] {
     let back = joint.lower - joint.position;
@@ -131,7 +140,7 @@ pub fn standing_goals(
     // The front is judged with the joint closed: an open door's outer face points sideways.
     let art = target.joint.as_ref().and_then(|j| {
         let hp = closed_handle(j);
-        let n = front_normal(j, hp)?;
+        let n = closed_front(j)?;
         let stand = articulation_stand_point(j, j.handle, base_radius)?;
         Some((j, hp, n, stand))
     });
@@ -198,6 +207,7 @@ mod tests {
             yaw: 0.0,
             half_extents: half,
             joint: None,
+            viewpoints: Vec::new(),
             surfaces: vec![],
             support: None,
         }
@@ -264,6 +274,7 @@ mod tests {
             open_threshold: 1.22,
             closed_threshold: 0.1,
             handle: [2.2, 2.59, 1.0],
+            front: None,
         };
         let n = front_normal(&joint, joint.handle).expect("normal");
         assert!(n[1] < -0.99, "outward is -y: {n:?}");

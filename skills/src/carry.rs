@@ -74,6 +74,7 @@ mod tests {
             yaw: 0.0,
             half_extents: [0.05, 0.05, 0.05],
             joint: None,
+            viewpoints: Vec::new(),
             surfaces: vec![],
             support: Some(Surface {
                 center: [1.2, 0.0, 0.8],
@@ -81,6 +82,7 @@ mod tests {
                 half_size: [0.2, 0.5],
                 inside: false,
                 closed: false,
+                on_link: false,
                 clearance,
                 occupied: vec![],
             }),

@@ -24,6 +24,7 @@ pub mod pick;
 pub mod put;
 pub mod reposition;
 pub mod stance;
+pub mod viewpoints;
 
 pub use explore::Explore;
 pub use navigate::Navigate;

@@ -1,32 +1,28 @@
 //! The `navigate` skill (Go to): plan on the inflated map to a standing place near the target,
 //! follow the path with pure pursuit, then turn to face the target.
 //!
-//! At the first tick the skill picks standing cells ([`crate::approach::standing_goals`]),
+//! At the first tick the skill picks standing cells ([`crate::viewpoints::goto_goals`]),
 //! searches a path from the base's cell (or the nearest free cell when the base stands in
 //! inflated space) with multi-goal A*, smooths it by line-of-sight shortcuts and follows it.
 //! When the base makes no progress for 2 s it re-plans once with the lidar's obstacles added to
 //! the map; a second stall fails. It reports `Done` when it stands at the goal facing the
 //! target (rooms: when inside), and fails with `no path …` when no standing place is reachable.
 
-use crate::approach::{BAND, footprint_distance, inside_rect, standing_goals};
+use crate::approach::{BAND, footprint_distance, inside_rect};
 use crate::astar;
 use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
 use crate::follow::{FollowParams, PurePursuit, lidar_points};
 use crate::geom::{bearing, dist2, wrap_angle, xy};
 use crate::grid::InflatedGrid;
+pub use crate::viewpoints::INFLATION_MARGIN;
+use crate::viewpoints::{ROOM_MARGIN, goto_goals};
 use homie_plugin_api::{
     Action, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
     TargetInfo, TargetKind,
 };
 
-/// Clearance kept between the base's edge and obstacles when planning, m.
-pub const INFLATION_MARGIN: f64 = 0.07;
-
 /// Ticks without progress before the skill counts as stuck (2 s).
 const STUCK_TICKS: u32 = 60;
-
-/// Margin kept inside a target room's rectangle, m.
-const ROOM_MARGIN: f64 = 0.3;
 
 /// Heading error under which the base counts as facing the target, rad.
 const FACING: f64 = 0.05;
@@ -191,25 +187,7 @@ impl State {
         if here_ok {
             return Ok(None);
         }
-        let mut goals = standing_goals(
-            &self.grid,
-            &self.target,
-            BAND,
-            self.robot.base_radius,
-            ROOM_MARGIN,
-        );
-        if goals.is_empty() && self.target.kind != TargetKind::Room {
-            goals = standing_goals(
-                &self.grid,
-                &self.target,
-                (BAND.0, 0.95),
-                self.robot.base_radius,
-                ROOM_MARGIN,
-            );
-        }
-        if goals.is_empty() && self.target.kind == TargetKind::Room {
-            goals = standing_goals(&self.grid, &self.target, BAND, self.robot.base_radius, 0.0);
-        }
+        let goals = goto_goals(&self.grid, &self.target, self.robot.base_radius);
         if goals.is_empty() {
             return Err(format!("no path: no free place to stand near {name}"));
         }
@@ -232,7 +210,7 @@ impl State {
             None => true,
             Some(j) => {
                 let h = crate::approach::closed_handle(j);
-                crate::approach::front_normal(j, h)
+                crate::approach::closed_front(j)
                     .is_some_and(|n| (p[0] - h[0]) * n[0] + (p[1] - h[1]) * n[1] >= 0.2)
             }
         }

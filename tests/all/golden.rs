@@ -12,7 +12,7 @@ const TASKS: [&str; 10] = [
 ];
 
 /// sha256 over each journal's file name, a NUL byte and its bytes, in file-name order.
-const DIGEST: &str = "c0939e5431ebb9f35f36871a7f19a01520b1753cd57ee3cdc1ae2c795c81b5c1";
+const DIGEST: &str = "c0ae7218ad8b33fb5a56cddc0ff471abf78429c9d9aee553decdb455826ead6f";
 
 #[test]
 fn the_default_experiment_keeps_its_journals_byte_for_byte() {

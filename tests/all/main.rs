@@ -2,6 +2,7 @@
 
 mod artifacts;
 mod cli;
+mod contract;
 mod determinism;
 mod emmoe;
 mod error_kinds;

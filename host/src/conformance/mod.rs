@@ -5,6 +5,7 @@
 //! Skills are run on the canonical micro-scene (`scenes/conformance/micro.toml`) through the
 //! host's own executor, so success is judged physically, exactly as in a trial.
 
+mod hand_over;
 mod measure;
 mod planner;
 mod skill;

@@ -15,92 +15,162 @@ use homie_plugin_api::{
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::sync::Arc;
 
-/// A situation on the micro-scene: where the robot starts, what built-in skills do first, and the
-/// subtask the plugin must then perform (or fail cleanly).
+/// A situation on the micro-scene: where the robot starts, what built-in skills do first, the
+/// subtask the plugin must then perform (or fail cleanly), and what built-in skills must manage
+/// from where the plugin left the robot (the hand-over between skills).
 struct Case {
     start: [f64; 3],
     setup: Vec<Subtask>,
     subtask: Subtask,
+    after: Vec<Subtask>,
     what: &'static str,
+}
+
+impl Case {
+    fn new(start: [f64; 3], setup: &[Subtask], subtask: Subtask, what: &'static str) -> Self {
+        Case {
+            start,
+            setup: setup.to_vec(),
+            subtask,
+            after: Vec::new(),
+            what,
+        }
+    }
+
+    /// The same case, with built-in follow-ups that must succeed after the plugin's subtask.
+    fn then(self, after: &[Subtask]) -> Self {
+        Case {
+            after: after.to_vec(),
+            ..self
+        }
+    }
+}
+
+/// An action's cases: the canonical success case (checked for limits and determinism too), the
+/// hand-over cases (success cases followed by built-in subtasks; under `emmoe` only, where the
+/// built-in skills never fail on their own, and for skills on the privileged observation only,
+/// the one that tells viewpoints), and the impossible case the skill must fail cleanly on.
+struct ActionCases {
+    canonical: Case,
+    hand_overs: Vec<Case>,
+    fail: Case,
 }
 
 /// In front of the table with the block.
 const AT_TABLE: [f64; 3] = [3.0, 3.45, FRAC_PI_2];
 /// In front of the drawer.
 const AT_DRAWER: [f64; 3] = [4.3, 1.4, -FRAC_PI_2];
+/// The robot's start in the scene: in the room, between the table and the drawer.
+const IN_ROOM: [f64; 3] = [4.0, 2.5, 0.0];
 
-/// The canonical success case and the failure case of an action.
-fn cases(action: Action) -> Option<(Case, Case)> {
-    let case = |start, setup: &[Subtask], subtask: Subtask, what| Case {
-        start,
-        setup: setup.to_vec(),
-        subtask,
-        what,
+/// Go to's cases: the table; then a room, furniture, a drawer, a door and a container, each
+/// followed by what the built-in skills then do there; and a walled-in target.
+fn go_to_cases() -> ActionCases {
+    let go = |target| Subtask::new(Action::GoTo, target);
+    let open_cupboard = Subtask::new(Action::Open, "cupboard");
+    ActionCases {
+        canonical: Case::new(IN_ROOM, &[], go("table"), "go to the table"),
+        hand_overs: vec![
+            Case::new(
+                IN_ROOM,
+                &[],
+                go("table"),
+                "go to the table, then pick the block",
+            )
+            .then(&[Subtask::new(Action::Pick, "block")]),
+            Case::new(
+                IN_ROOM,
+                &[],
+                go("hall"),
+                "go to the hall, through its doorway",
+            ),
+            Case::new(IN_ROOM, &[], go("drawer"), "go to the drawer, then open it")
+                .then(&[Subtask::new(Action::Open, "drawer")]),
+            Case::new(
+                IN_ROOM,
+                &[],
+                go("cupboard"),
+                "go to the cupboard, then open its door",
+            )
+            .then(std::slice::from_ref(&open_cupboard)),
+            Case::new(
+                IN_ROOM,
+                &[
+                    go("cupboard"),
+                    open_cupboard,
+                    go("table"),
+                    Subtask::new(Action::Pick, "block"),
+                ],
+                go("cupboard"),
+                "go to the open cupboard, then put the block in it",
+            )
+            .then(&[Subtask::put("block", "cupboard")]),
+        ],
+        fail: Case::new(IN_ROOM, &[], go("safe"), "a walled-in target"),
+    }
+}
+
+/// The cases of `action` (none for End).
+fn cases(action: Action) -> Option<ActionCases> {
+    let one = |canonical, fail| ActionCases {
+        canonical,
+        hand_overs: Vec::new(),
+        fail,
     };
     let pick_block = Subtask::new(Action::Pick, "block");
     let open_drawer = Subtask::new(Action::Open, "drawer");
     Some(match action {
-        Action::GoTo => (
-            case(
-                [4.0, 2.5, 0.0],
-                &[],
-                Subtask::new(Action::GoTo, "table"),
-                "go to the table",
-            ),
-            case(
-                [4.0, 2.5, 0.0],
-                &[],
-                Subtask::new(Action::GoTo, "safe"),
-                "a walled-in target",
-            ),
-        ),
-        Action::Pick => (
-            case(
+        Action::GoTo => go_to_cases(),
+        Action::Pick => one(
+            Case::new(
                 AT_TABLE,
                 &[],
                 pick_block.clone(),
                 "pick the block from the table",
             ),
-            case(
+            Case::new(
                 [2.75, 1.4, PI],
                 &[],
                 Subtask::new(Action::Pick, "coin"),
                 "an object out of reach",
             ),
         ),
-        Action::Put => (
-            case(
+        Action::Put => one(
+            Case::new(
                 AT_TABLE,
                 std::slice::from_ref(&pick_block),
                 Subtask::put("block", "table"),
                 "put the block on the table",
             ),
-            case(
+            Case::new(
                 AT_TABLE,
                 &[pick_block, Subtask::new(Action::GoTo, "drawer")],
                 Subtask::put("block", "drawer"),
                 "a closed container",
             ),
         ),
-        Action::Open => (
-            case(AT_DRAWER, &[], open_drawer.clone(), "open the drawer"),
-            case(
+        Action::Open => one(
+            Case::new(AT_DRAWER, &[], open_drawer.clone(), "open the drawer"),
+            Case::new(
                 [4.3, 2.6, -FRAC_PI_2],
                 &[],
                 open_drawer,
                 "a drawer out of reach",
             ),
         ),
-        Action::Close => (
-            case(
+        Action::Close => one(
+            Case::new(
                 AT_DRAWER,
-                std::slice::from_ref(&open_drawer),
+                &[Subtask::new(Action::Open, "drawer")],
                 Subtask::new(Action::Close, "drawer"),
                 "close the drawer",
             ),
-            case(
+            Case::new(
                 AT_DRAWER,
-                &[open_drawer, Subtask::new(Action::GoTo, "table")],
+                &[
+                    Subtask::new(Action::Open, "drawer"),
+                    Subtask::new(Action::GoTo, "table"),
+                ],
                 Subtask::new(Action::Close, "drawer"),
                 "a drawer out of reach",
             ),
@@ -119,7 +189,8 @@ fn limits(budgets: &Budgets) -> ExecutionLimits {
     }
 }
 
-fn grounded(world: &World, subtask: &Subtask) -> Grounded {
+/// The subtask with its names resolved in `world`.
+pub(super) fn grounded(world: &World, subtask: &Subtask) -> Grounded {
     Grounded {
         subtask: subtask.clone(),
         target: subtask.target.as_deref().and_then(|t| resolve(world, t)),
@@ -128,41 +199,63 @@ fn grounded(world: &World, subtask: &Subtask) -> Grounded {
     }
 }
 
-/// Runs a case: the set-up with built-in skills, then the plugin. Returns the plugin's execution
-/// and its recorded commands and step durations, or why the set-up failed.
+/// Runs `step` with the built-in skill for its action; why it failed, if it did.
+pub(super) fn run_builtin(
+    world: &mut World,
+    step: &Subtask,
+    limits: &ExecutionLimits,
+) -> Result<(), String> {
+    let name = match step.action {
+        Action::GoTo => "navigate",
+        other => other.lower(),
+    };
+    let Some(mut builtin) = homie_skills::builtin_skill(name) else {
+        return Err(format!("no built-in skill for {step}"));
+    };
+    let subtask = grounded(world, step);
+    let execution = execute(
+        world,
+        builtin.as_mut(),
+        name,
+        &subtask,
+        limits,
+        Default::default(),
+        1,
+    );
+    if execution.success {
+        return Ok(());
+    }
+    let attempt = execution.attempts.last();
+    Err(match attempt.and_then(|a| a.reason.as_deref()) {
+        Some(reason) => format!("{step} failed: {reason}"),
+        None => format!("{step} failed"),
+    })
+}
+
+/// What a case's run gave: the plugin's execution, its recorded commands and step durations,
+/// and, when it succeeded, why a built-in follow-up then failed (if one did).
+struct CaseRun {
+    execution: Execution,
+    commands: Vec<String>,
+    durations: Vec<std::time::Duration>,
+    hand_over: Result<(), String>,
+}
+
+/// Runs a case: the set-up with built-in skills, then the plugin, then (when it succeeded) the
+/// built-in follow-ups. Fails with why the set-up failed.
 fn run_case(
     scene: &Arc<Scene>,
     case: &Case,
     skill: &mut dyn Skill,
     budgets: &Budgets,
     profile: Profile,
-) -> Result<(Execution, Vec<String>, Vec<std::time::Duration>), String> {
+) -> Result<CaseRun, String> {
     let robot = RobotSpec::default();
     let settings = profile.settings();
     let mut world = World::with_settings(Arc::clone(scene), robot, case.start, settings, 7);
     let limits = limits(budgets);
     for step in &case.setup {
-        let name = match step.action {
-            Action::GoTo => "navigate",
-            other => other.lower(),
-        };
-        let Some(builtin) = homie_skills::builtin_skill(name) else {
-            return Err(format!("no built-in skill for set-up step {step}"));
-        };
-        let mut builtin = builtin;
-        let subtask = grounded(&world, step);
-        let setup = execute(
-            &mut world,
-            builtin.as_mut(),
-            name,
-            &subtask,
-            &limits,
-            Default::default(),
-            1,
-        );
-        if !setup.success {
-            return Err(format!("set-up step {step} failed"));
-        }
+        run_builtin(&mut world, step, &limits).map_err(|e| format!("set-up step {e}"))?;
     }
     let mut recording = Recording::new(skill);
     let name = recording.info().name;
@@ -176,7 +269,22 @@ fn run_case(
         Default::default(),
         7,
     );
-    Ok((execution, recording.commands, recording.durations))
+    let mut hand_over = Ok(());
+    if execution.success {
+        for step in &case.after {
+            hand_over = run_builtin(&mut world, step, &limits)
+                .map_err(|e| format!("then the built-in {e}"));
+            if hand_over.is_err() {
+                break;
+            }
+        }
+    }
+    Ok(CaseRun {
+        execution,
+        commands: recording.commands,
+        durations: recording.durations,
+        hand_over,
+    })
 }
 
 /// Observations no skill should crash on.
@@ -204,7 +312,8 @@ fn hostile(observation: &SkillObservation) -> Vec<(&'static str, SkillObservatio
 
 /// A request and an observation of the micro-scene for `action`'s success case.
 fn sample(scene: &Arc<Scene>, action: Action) -> Option<(SkillRequest, SkillObservation)> {
-    let (case, _) = cases(action)?;
+    let cases = cases(action)?;
+    let case = &cases.canonical;
     let mut world = World::new(Arc::clone(scene), RobotSpec::default(), case.start);
     let target = case
         .subtask
@@ -279,61 +388,79 @@ impl Battery<'_> {
         durations: &mut Vec<std::time::Duration>,
     ) {
         let label = self.label(action);
-        let Some((ok, fail)) = cases(action) else {
+        let Some(cases) = cases(action) else {
             return;
         };
+        let emmoe = self.profile == Profile::Emmoe;
+        let hand_overs = if emmoe && !info.perception {
+            &cases.hand_overs[..]
+        } else {
+            &[]
+        };
         if !info.actions.contains(&action) {
-            if self.profile == Profile::Emmoe {
-                checks.push(Check::skip(
-                    format!("{label}: {}", ok.what),
-                    "action not declared",
-                ));
+            if emmoe {
+                for ok in std::iter::once(&cases.canonical).chain(hand_overs) {
+                    checks.push(Check::skip(
+                        format!("{label}: {}", ok.what),
+                        "action not declared",
+                    ));
+                }
             }
             return;
         }
-        self.success_case(skill, &ok, &label, checks, durations);
-        self.failure_case(skill, &fail, &label, checks, durations);
+        self.success_case(skill, &cases.canonical, true, &label, checks, durations);
+        for ok in hand_overs {
+            self.success_case(skill, ok, false, &label, checks, durations);
+        }
+        self.failure_case(skill, &cases.fail, &label, checks, durations);
     }
 
-    /// The success case: it succeeds, within limits, the same way twice.
+    /// A success case: the skill succeeds and the built-in follow-ups then succeed too; for the
+    /// canonical case also within limits and the same way twice.
     fn success_case(
         &self,
         skill: &mut dyn Skill,
         ok: &Case,
+        canonical: bool,
         label: &str,
         checks: &mut Vec<Check>,
         durations: &mut Vec<std::time::Duration>,
     ) {
         let (scene, budgets, profile) = (self.scene, self.budgets, self.profile);
-        let (execution, commands, times) = match run_case(scene, ok, skill, budgets, profile) {
+        let name = format!("{label}: {}", ok.what);
+        let run = match run_case(scene, ok, skill, budgets, profile) {
             Ok(run) => run,
             Err(setup) => {
-                checks.push(Check::new(format!("{label}: {}", ok.what), false, setup));
+                checks.push(Check::new(name, false, setup));
                 return;
             }
         };
-        let attempt = execution.attempts.first();
+        let attempt = run.execution.attempts.first();
         let ticks = attempt.map_or(0, |a| a.ticks);
-        checks.push(Check::new(
-            format!("{label}: {}", ok.what),
-            execution.success,
-            attempt.map_or("no attempt".to_string(), |a| {
-                let reason = a.reason.as_ref().map(|r| format!(": {r}"));
-                format!("{ticks} ticks, {:?}{}", a.end, reason.unwrap_or_default())
-            }),
-        ));
+        let mut detail = attempt.map_or("no attempt".to_string(), |a| {
+            let reason = a.reason.as_ref().map(|r| format!(": {r}"));
+            format!("{ticks} ticks, {:?}{}", a.end, reason.unwrap_or_default())
+        });
+        if let Err(hand_over) = &run.hand_over {
+            detail = format!("{detail}; {hand_over}");
+        }
+        let passed = run.execution.success && run.hand_over.is_ok();
+        checks.push(Check::new(name, passed, detail));
+        durations.extend(run.durations);
+        if !canonical {
+            return;
+        }
         let clamped = attempt.map_or(0, |a| a.clamped_ticks);
         checks.push(Check::new(
             format!("{label}: commands within limits"),
             clamped == 0,
             format!("{clamped} of {ticks} ticks clamped"),
         ));
-        durations.extend(times);
-        let again = run_case(scene, ok, skill, budgets, profile).map(|(_, c, _)| c);
+        let again = run_case(scene, ok, skill, budgets, profile).map(|r| r.commands);
         checks.push(Check::new(
             format!("{label}: deterministic"),
-            again.as_ref() == Ok(&commands),
-            format!("{} commands replayed", commands.len()),
+            again.as_ref() == Ok(&run.commands),
+            format!("{} commands replayed", run.commands.len()),
         ));
     }
 
@@ -348,8 +475,9 @@ impl Battery<'_> {
     ) {
         let name = format!("{label}: fails cleanly on {}", fail.what);
         match run_case(self.scene, fail, skill, self.budgets, self.profile) {
-            Ok((execution, _, times)) => {
-                durations.extend(times);
+            Ok(run) => {
+                durations.extend(run.durations);
+                let execution = run.execution;
                 let end = execution.attempts.first().map(|a| a.end.clone());
                 let passed = !execution.success && end == Some(AttemptEnd::Failed);
                 let detail = match (&end, execution.success) {
@@ -409,6 +537,7 @@ pub fn check_skill(skill: &mut dyn Skill, budgets: &Budgets) -> Report {
             battery.run(skill, action, &info, &mut checks, &mut durations);
         }
     }
+    checks.push(super::hand_over::replace_one_skill(skill, &info));
     let memory = robustness_checks(skill, &scene, &info, budgets, &mut checks);
     let (latency, check) = latency_check("step latency", &durations, budgets);
     checks.extend(check);

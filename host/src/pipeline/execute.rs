@@ -203,6 +203,15 @@ impl Job<'_> {
             camera: None,
         };
         sensing.restrict_request(&mut request);
+        if self.action == Action::GoTo && !sensing.perceives() {
+            let base = world.robot().pose;
+            request.target.viewpoints = homie_skills::viewpoints::viewpoints(
+                &request.map,
+                &request.target,
+                &request.robot,
+                [base[0], base[1]],
+            );
+        }
         request
     }
 }

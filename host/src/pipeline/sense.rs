@@ -111,6 +111,7 @@ fn withhold_info(info: &mut TargetInfo) {
         joint: None,
         surfaces: Vec::new(),
         support: None,
+        viewpoints: Vec::new(),
     };
 }
 

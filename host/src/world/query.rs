@@ -89,6 +89,7 @@ impl World {
                     half_size: s.half,
                     inside: s.inside,
                     closed: s.inside && self.is_open(id) == Some(false),
+                    on_link: s.on_link,
                     clearance: s.clearance,
                     occupied,
                 })
@@ -311,6 +312,11 @@ impl World {
             open_threshold: link.def.open_at,
             closed_threshold: link.def.closed_at,
             handle: self.handle_world(id)?,
+            front: None,
+        })
+        .map(|joint| JointInfo {
+            front: homie_skills::approach::closed_front(&joint),
+            ..joint
         })
     }
 
@@ -331,6 +337,7 @@ impl World {
             joint: self.joint_info(id),
             surfaces: self.surfaces(id),
             support,
+            viewpoints: Vec::new(),
         }
     }
 

@@ -372,6 +372,7 @@ mod tests {
             half_size: [0.22, 0.22],
             inside: true,
             closed: false,
+            on_link: true,
             clearance: 1.0,
             occupied,
         }

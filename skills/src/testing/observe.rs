@@ -55,6 +55,7 @@ impl Sim {
                     .iter()
                     .find(|j| j.id == s.owner || Some(j.id) == s.moves_with)
                     .is_some_and(|j| j.position < j.open_threshold),
+            on_link: s.moves_with.is_some(),
             clearance: s.clearance,
             occupied,
         }
@@ -76,6 +77,7 @@ impl Sim {
                     .on
                     .filter(|_| o.held.is_none())
                     .map(|s| self.surface_info(s)),
+                viewpoints: Vec::new(),
             });
         }
         let surfaces: Vec<Surface> = (0..self.surfaces.len())
@@ -93,6 +95,11 @@ impl Sim {
                 open_threshold: j.open_threshold,
                 closed_threshold: j.closed_threshold,
                 handle: j.handle(),
+                front: None,
+            };
+            let joint = JointInfo {
+                front: crate::approach::closed_front(&joint),
+                ..joint
             };
             // A drawer's box moves with it.
             let position = match j.kind {
@@ -109,6 +116,7 @@ impl Sim {
                 joint: Some(joint),
                 surfaces,
                 support: None,
+                viewpoints: Vec::new(),
             });
         }
         let s = self.statics.iter().find(|s| s.id == id)?;
@@ -122,6 +130,7 @@ impl Sim {
             joint: None,
             surfaces,
             support: None,
+            viewpoints: Vec::new(),
         })
     }
 
