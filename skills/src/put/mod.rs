@@ -17,6 +17,12 @@
 //! inside a container by horizontal insertion. The object is lowered until its bottom is about
 //! 0.02 m above the surface (or it touches), released, the hand retracts, and the skill waits
 //! for the object to come to rest.
+//!
+//! Fingers that hold by friction alone (the physical grasp) come loose at a knock, so with them
+//! the held object keeps clear of the place: it is carried over the place's top (a basket's
+//! rim, a sink's edge, a sofa's back) where the space above the surface reaches that high, goes
+//! into a cabinet or fridge straight along the opening's normal from in front of it, and its
+//! spot keeps [`FINGERS_EDGE_MARGIN`] from the surface's edges and a drawer's front.
 
 mod place;
 
@@ -34,8 +40,8 @@ use crate::phase::{
 };
 use crate::reposition::{BaseMove, choose_pose_around};
 use homie_plugin_api::{
-    Action, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation, SkillRequest,
-    TargetInfo,
+    Action, GraspModel, PluginError, RobotSpec, Skill, SkillCommand, SkillInfo, SkillObservation,
+    SkillRequest, TargetInfo,
 };
 
 /// Height of the object's bottom above the surface at release, m.
@@ -46,6 +52,12 @@ pub const PRE_PLACE: f64 = 0.12;
 pub const SPOT_MARGIN: f64 = 0.02;
 /// Spacing of candidate spots, m.
 pub const SPOT_STEP: f64 = 0.03;
+/// Clearance between the carried object's bottom and the place's top when it is carried over
+/// it ([`PlaceContext::transfer_height`]), m.
+pub const TOP_MARGIN: f64 = 0.04;
+/// Distance the physical grasp keeps the object's footprint from a surface's edges and a
+/// drawer's front, m: a knock against a cabinet's frame loosens the fingers.
+pub const FINGERS_EDGE_MARGIN: f64 = 0.05;
 /// Free height above the object needed for a top-down placement, m.
 pub const TOP_DOWN_CLEARANCE: f64 = 0.30;
 /// Largest base shift for reaching, m.
@@ -74,6 +86,8 @@ struct State {
     held: Option<HeldOffset>,
     plan: Option<PlacePlan>,
     moves: u32,
+    /// The physical grasp: the object is held by friction only.
+    fingers: bool,
 }
 
 #[derive(Debug)]
@@ -123,6 +137,7 @@ impl Skill for Put {
             held: None,
             plan: None,
             moves: 0,
+            fingers: request.grasp == GraspModel::Physical,
         };
         self.state = Some(Attempt::new((state, Phase::Plan)));
         Ok(())
@@ -163,6 +178,7 @@ impl State {
             drawer_out: obs.place.as_ref().and_then(|p| p.joint_position),
             handle: obs.place.as_ref().and_then(|p| p.handle),
             held,
+            fingers: self.fingers,
         }
     }
 

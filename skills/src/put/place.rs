@@ -2,8 +2,11 @@
 //! somewhere, the spots of the place's surfaces that fit it, and the staged motion onto the
 //! best reachable spot.
 
-use super::{PRE_PLACE, RELEASE_GAP, SPOT_MARGIN, SPOT_STEP, TOP_DOWN_CLEARANCE};
-use crate::geom::{dist2, from_box_frame, normalize2, to_box_frame, wrap_angle, xy};
+use super::{
+    FINGERS_EDGE_MARGIN, PRE_PLACE, RELEASE_GAP, SPOT_MARGIN, SPOT_STEP, TOP_DOWN_CLEARANCE,
+    TOP_MARGIN,
+};
+use crate::geom::{box_support, dist2, from_box_frame, normalize2, to_box_frame, wrap_angle, xy};
 use crate::ik;
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{JointKind, RobotSpec, SkillObservation, Surface, TargetInfo};
@@ -70,6 +73,9 @@ pub struct Keepouts {
     pub exposed: Option<([f64; 2], f64)>,
     /// A handle: its horizontal position and the radius around it to keep the object out of.
     pub handle: Option<([f64; 2], f64)>,
+    /// Distance kept from the surface's edges and a drawer's front, m (at least
+    /// [`SPOT_MARGIN`]).
+    pub edge_margin: f64,
 }
 
 /// Corners of a planar box.
@@ -88,10 +94,10 @@ pub fn spot_fits(
 ) -> bool {
     let sc = xy(surface.center);
     let cs = corners(center, yaw, half);
+    let margin = keep.edge_margin.max(SPOT_MARGIN);
     let inside = cs.iter().all(|p| {
         let l = to_box_frame(sc, surface.yaw, *p);
-        l[0].abs() <= surface.half_size[0] - SPOT_MARGIN
-            && l[1].abs() <= surface.half_size[1] - SPOT_MARGIN
+        l[0].abs() <= surface.half_size[0] - margin && l[1].abs() <= surface.half_size[1] - margin
     });
     if !inside {
         return false;
@@ -104,7 +110,7 @@ pub fn spot_fits(
             .fold(f64::NEG_INFINITY, f64::max);
         if cs
             .iter()
-            .any(|p| p[0] * axis[0] + p[1] * axis[1] < front - out + SPOT_MARGIN)
+            .any(|p| p[0] * axis[0] + p[1] * axis[1] < front - out + margin)
         {
             return false;
         }
@@ -171,6 +177,16 @@ pub struct PlacePlan {
     pub retract: Vec<[f64; 3]>,
 }
 
+/// How the object comes onto its spot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Approach {
+    /// From above: down from [`PRE_PLACE`] above the release, after carrying the object's centre
+    /// at height `over` to above the spot when given ([`PlaceContext::transfer_height`]).
+    TopDown { over: Option<f64> },
+    /// Horizontally, through the front of a container onto a shelf.
+    Insert,
+}
+
 /// Everything the planner needs to know about the held object and the place.
 #[derive(Debug, Clone)]
 pub struct PlaceContext<'a> {
@@ -186,6 +202,11 @@ pub struct PlaceContext<'a> {
     pub handle: Option<[f64; 3]>,
     /// How the object sits in the gripper.
     pub held: HeldOffset,
+    /// The physical grasp, whose fingers hold the object by friction alone, so that a knock
+    /// against a basket's rim, a sink's edge, a sofa's arm or a cabinet's frame loosens them:
+    /// the object is carried over the place's top ([`PlaceContext::transfer_height`]) and kept
+    /// [`FINGERS_EDGE_MARGIN`] from the surface's edges.
+    pub fingers: bool,
 }
 
 impl PlaceContext<'_> {
@@ -211,7 +232,16 @@ impl PlaceContext<'_> {
                 let dz = (h[2] - top).max(surface.center[2] - h[2]).max(0.0);
                 ([h[0], h[1]], (r * r - dz * dz).max(0.0).sqrt())
             });
-        Keepouts { exposed, handle }
+        let edge_margin = if self.fingers {
+            FINGERS_EDGE_MARGIN
+        } else {
+            SPOT_MARGIN
+        };
+        Keepouts {
+            exposed,
+            handle,
+            edge_margin,
+        }
     }
 
     fn top_down(&self, s: &Surface) -> bool {
@@ -222,6 +252,50 @@ impl PlaceContext<'_> {
             .as_ref()
             .is_some_and(|j| j.kind == JointKind::Prismatic);
         !s.inside || s.clearance >= height + TOP_DOWN_CLEARANCE || drawer
+    }
+
+    /// The height of the object's centre for carrying it over the place's top before a
+    /// top-down placement on `s`: [`TOP_MARGIN`] above the top of the place's bounding box (a
+    /// basket's rim, a sink's edge, a sofa's back). `None` when [`PlaceContext::fingers`]
+    /// is off, when the free space above `s` does not reach that high (a shelf inside a
+    /// cabinet: the object goes in through the front), or when it is no higher than the usual
+    /// approach, [`PRE_PLACE`] above the release.
+    pub fn transfer_height(&self, s: &Surface) -> Option<f64> {
+        if !self.fingers {
+            return None;
+        }
+        let hz = self.object.half_extents[2];
+        let release = s.center[2] + hz + RELEASE_GAP;
+        let top = self.place.position[2] + self.place.half_extents[2] + hz + TOP_MARGIN;
+        let ceiling = s.center[2] + s.clearance - hz - TOP_MARGIN;
+        (top <= ceiling && top > release + PRE_PLACE + 0.01).then_some(top)
+    }
+
+    /// For the physical grasp and a surface inside a container with a door (not a drawer):
+    /// the point (xy) in front of the opening from which the object goes in straight along the
+    /// opening's normal to `spot`, outside the place's bounding box by the object's radius and
+    /// [`TOP_MARGIN`]. Coming in at a slant from wherever the base stands, the object would
+    /// brush the frame.
+    pub fn entry(&self, s: &Surface, spot: [f64; 2]) -> Option<[f64; 2]> {
+        if !self.fingers || !s.inside || s.on_link {
+            return None;
+        }
+        let p = self.place;
+        let front = crate::approach::closed_front(p.joint.as_ref()?)?;
+        // The normal of the bounding box's face the front points through.
+        let local = to_box_frame([0.0, 0.0], p.yaw, front);
+        let axis = if local[0].abs() >= local[1].abs() {
+            [local[0].signum(), 0.0]
+        } else {
+            [0.0, local[1].signum()]
+        };
+        let normal = from_box_frame([0.0, 0.0], p.yaw, axis);
+        let half = [p.half_extents[0], p.half_extents[1]];
+        let out = box_support(p.yaw, half, normal)
+            - (spot[0] - p.position[0]) * normal[0]
+            - (spot[1] - p.position[1]) * normal[1];
+        let d = out.max(0.0) + self.half()[0].hypot(self.half()[1]) + TOP_MARGIN;
+        Some([spot[0] + normal[0] * d, spot[1] + normal[1] * d])
     }
 
     /// Free spots of every surface with the object's current yaw (for choosing where to drive).
@@ -256,6 +330,17 @@ impl PlaceContext<'_> {
             } else {
                 &[0.0, -0.2, 0.2, -0.4]
             };
+            // Over the top when that fits and can be reached, else straight from above.
+            let approaches: Vec<Approach> = if top {
+                let over = self
+                    .transfer_height(s)
+                    .map(|h| Approach::TopDown { over: Some(h) });
+                over.into_iter()
+                    .chain([Approach::TopDown { over: None }])
+                    .collect()
+            } else {
+                vec![Approach::Insert]
+            };
             let mut tried = 0;
             for c in candidate_spots(s, half[0].min(half[1]), step, prefer) {
                 let z = s.center[2] + hz + RELEASE_GAP;
@@ -267,9 +352,11 @@ impl PlaceContext<'_> {
                 if tried > limit {
                     break;
                 }
-                let found = pitches
-                    .iter()
-                    .find_map(|&pitch| self.plan_spot(base, i, s, c, top, pitch));
+                let found = pitches.iter().find_map(|&pitch| {
+                    approaches
+                        .iter()
+                        .find_map(|&a| self.plan_spot(base, i, s, c, a, pitch))
+                });
                 if let Some(plan) = found {
                     let cost = dist2(c, prefer);
                     if best.as_ref().is_none_or(|(b, _)| cost < *b) {
@@ -288,24 +375,36 @@ impl PlaceContext<'_> {
         index: usize,
         s: &Surface,
         spot: [f64; 2],
-        top: bool,
+        approach: Approach,
         pitch: f64,
     ) -> Option<PlacePlan> {
         let hz = self.object.half_extents[2];
         let z = s.center[2] + hz + RELEASE_GAP;
         let g = |c: [f64; 3]| grasp_for(self.robot, base, c, &self.held).0;
-        let (stages, retract) = if top {
-            let stages = vec![[spot[0], spot[1], z + PRE_PLACE], [spot[0], spot[1], z]];
-            let release = g(stages[1]);
+        let (stages, retract) = if let Approach::TopDown { over } = approach {
+            let mut stages = vec![[spot[0], spot[1], z + PRE_PLACE], [spot[0], spot[1], z]];
+            if let Some(high) = over {
+                stages.insert(0, [spot[0], spot[1], high]);
+            } else if let Some(entry) = self.entry(s, spot) {
+                stages.insert(0, [entry[0], entry[1], z + PRE_PLACE]);
+            }
+            let release = g(stages[stages.len() - 1]);
             (
                 stages,
                 vec![[release[0], release[1], release[2] + PRE_PLACE]],
             )
         } else {
             let shoulder = base_to_world(base, self.robot.arm.shoulder);
-            let u = normalize2([spot[0] - shoulder[0], spot[1] - shoulder[1]])?;
+            let entry = self.entry(s, spot);
+            let u = match entry {
+                Some(e) => normalize2([spot[0] - e[0], spot[1] - e[1]])?,
+                None => normalize2([spot[0] - shoulder[0], spot[1] - shoulder[1]])?,
+            };
             let r = self.half()[0].hypot(self.half()[1]);
-            let out = insertion_distance(s, spot, u) + r + 0.06;
+            let out = match entry {
+                Some(e) => dist2(e, spot),
+                None => insertion_distance(s, spot, u) + r + 0.06,
+            };
             let lifted = z + 0.015;
             let stages = vec![
                 [spot[0] - u[0] * out, spot[1] - u[1] * out, lifted],
@@ -332,7 +431,7 @@ impl PlaceContext<'_> {
             surface: index,
             spot,
             surface_z: s.center[2],
-            top_down: top,
+            top_down: approach != Approach::Insert,
             pitch,
             half_height: hz,
             stages,
@@ -364,6 +463,7 @@ fn insertion_distance(s: &Surface, spot: [f64; 2], u: [f64; 2]) -> f64 {
 mod tests {
     use super::*;
     use crate::geom::dist3;
+    use homie_plugin_api::{JointInfo, TargetKind};
 
     fn surface(occupied: Vec<[f64; 3]>) -> Surface {
         Surface {
@@ -406,15 +506,186 @@ mod tests {
         let keep = Keepouts {
             exposed: Some(([0.0, -1.0], 0.2)),
             handle: None,
+            edge_margin: SPOT_MARGIN,
         };
         assert!(spot_fits(&s, [1.0, 0.9], 0.0, [0.04, 0.04], &keep));
         assert!(!spot_fits(&s, [1.0, 0.95], 0.0, [0.04, 0.04], &keep));
         let keep = Keepouts {
             exposed: None,
             handle: Some(([1.0, 0.7], 0.15)),
+            edge_margin: SPOT_MARGIN,
         };
         assert!(!spot_fits(&s, [1.0, 0.85], 0.0, [0.04, 0.04], &keep));
         assert!(spot_fits(&s, [1.0, 0.95], 0.0, [0.04, 0.04], &keep));
+    }
+
+    /// A basket 0.5 m tall whose floor, 0.1 m up, is open above; and a 10 cm cube in the hand.
+    fn basket_and_cube() -> (TargetInfo, TargetInfo) {
+        let floor = Surface {
+            center: [0.9, 0.0, 0.1],
+            half_size: [0.15, 0.15],
+            on_link: false,
+            clearance: 1.5,
+            ..surface(vec![])
+        };
+        let basket = TargetInfo {
+            id: 2,
+            name: "basket".into(),
+            kind: TargetKind::Furniture,
+            position: [0.9, 0.0, 0.25],
+            yaw: 0.0,
+            half_extents: [0.2, 0.2, 0.25],
+            joint: None,
+            viewpoints: Vec::new(),
+            surfaces: vec![floor],
+            support: None,
+        };
+        let cube = TargetInfo {
+            id: 1,
+            name: "cube".into(),
+            kind: TargetKind::Object,
+            half_extents: [0.05, 0.05, 0.05],
+            surfaces: Vec::new(),
+            ..basket.clone()
+        };
+        (basket, cube)
+    }
+
+    #[test]
+    fn the_fingers_carry_an_object_over_a_baskets_rim() {
+        let robot = RobotSpec::default();
+        let (basket, cube) = basket_and_cube();
+        let held = HeldOffset {
+            offset: [0.0, 0.0, -0.02],
+            yaw: 0.0,
+        };
+        let ctx = |fingers| PlaceContext {
+            robot: &robot,
+            object: &cube,
+            place: &basket,
+            drawer_out: None,
+            handle: None,
+            held,
+            fingers,
+        };
+        let base = [0.0, 0.0, 0.0];
+        // The rim is at 0.5: the cube's centre goes over it at 0.5 + 0.05 + TOP_MARGIN.
+        let over = ctx(true)
+            .plan(base, SPOT_STEP, 300)
+            .expect("a plan over the rim");
+        let high = 0.5 + 0.05 + TOP_MARGIN;
+        assert_eq!(over.stages.len(), 3);
+        assert!((over.stages[0][2] - high).abs() < 1e-9, "{:?}", over.stages);
+        assert_eq!(xy(over.stages[0]), over.spot, "straight down from there");
+        // The magic grasp keeps the usual approach: PRE_PLACE above the release.
+        let usual = ctx(false).plan(base, SPOT_STEP, 300).expect("a plan");
+        assert_eq!(usual.stages.len(), 2);
+        let heights = |stages: &[[f64; 3]]| stages.iter().map(|p| p[2]).collect::<Vec<_>>();
+        assert_eq!(heights(&over.stages[1..]), heights(&usual.stages));
+        // No carrying over when the space above the floor ends below the rim (a cabinet's
+        // shelf), nor when the rim is lower than the usual approach anyway.
+        let mut shelf = basket.clone();
+        shelf.surfaces[0].clearance = 0.4;
+        assert_eq!(ctx(true).transfer_height(&shelf.surfaces[0]), None);
+        let low = TargetInfo {
+            half_extents: [0.2, 0.2, 0.1],
+            position: [0.9, 0.0, 0.1],
+            ..basket.clone()
+        };
+        let ctx_low = PlaceContext {
+            place: &low,
+            ..ctx(true)
+        };
+        assert_eq!(ctx_low.transfer_height(&low.surfaces[0]), None);
+    }
+
+    #[test]
+    fn the_fingers_go_into_a_cabinet_along_its_opening() {
+        let robot = RobotSpec::default();
+        let (mut cabinet, cube) = basket_and_cube();
+        // A cabinet 0.9 m tall, its door opening towards -x, with a floor 0.6 m below its top
+        // shelf: top-down inside, but not over the top.
+        cabinet.position = [0.9, 0.0, 0.45];
+        cabinet.half_extents = [0.2, 0.2, 0.45];
+        cabinet.surfaces[0].clearance = 0.6;
+        cabinet.joint = Some(JointInfo {
+            kind: JointKind::Revolute,
+            axis: [0.0, 0.0, 1.0],
+            anchor: [0.7, 0.2, 0.45],
+            handle: [0.7, -0.15, 0.45],
+            position: 1.5,
+            lower: 0.0,
+            upper: 1.6,
+            open_threshold: 0.8,
+            closed_threshold: 0.1,
+            front: Some([-1.0, 0.0]),
+        });
+        let ctx = PlaceContext {
+            robot: &robot,
+            object: &cube,
+            place: &cabinet,
+            drawer_out: None,
+            handle: None,
+            held: HeldOffset {
+                offset: [0.0, 0.0, -0.02],
+                yaw: 0.0,
+            },
+            fingers: true,
+        };
+        let floor = &cabinet.surfaces[0];
+        assert_eq!(ctx.transfer_height(floor), None);
+        // From a base off to one side the object still comes in square to the front: from
+        // outside the box (x = 0.7) by its radius and the margin, at the spot's y.
+        let plan = ctx.plan([0.0, -0.3, 0.3], SPOT_STEP, 300).expect("a plan");
+        assert_eq!(plan.stages.len(), 3, "{:?}", plan.stages);
+        let (entry, spot) = (plan.stages[0], plan.spot);
+        assert!((entry[1] - spot[1]).abs() < 1e-9, "{entry:?} for {spot:?}");
+        let radius = 0.05f64.hypot(0.05);
+        assert!(
+            (entry[0] - (0.7 - radius - TOP_MARGIN)).abs() < 1e-9,
+            "{entry:?}"
+        );
+        assert_eq!(
+            entry[2], plan.stages[1][2],
+            "level with the approach above the spot"
+        );
+        // Not for the magic grasp, nor for a drawer's floor, reached from above.
+        assert_eq!(
+            PlaceContext {
+                fingers: false,
+                ..ctx.clone()
+            }
+            .entry(floor, spot),
+            None
+        );
+        let drawer = Surface {
+            on_link: true,
+            ..floor.clone()
+        };
+        assert_eq!(ctx.entry(&drawer, spot), None);
+    }
+
+    #[test]
+    fn the_fingers_keep_farther_from_the_edges() {
+        let s = surface(vec![]);
+        let keep = |edge_margin| Keepouts {
+            exposed: None,
+            handle: None,
+            edge_margin,
+        };
+        // The cube's side 0.03 m from the surface's edge (x = 1.22).
+        let spot = [1.22 - 0.03 - 0.04, 1.0];
+        assert!(spot_fits(&s, spot, 0.0, [0.04, 0.04], &keep(SPOT_MARGIN)));
+        assert!(!spot_fits(
+            &s,
+            spot,
+            0.0,
+            [0.04, 0.04],
+            &keep(FINGERS_EDGE_MARGIN)
+        ));
+        // Never nearer than SPOT_MARGIN, whatever the keepouts say.
+        let near = [1.22 - 0.01 - 0.04, 1.0];
+        assert!(!spot_fits(&s, near, 0.0, [0.04, 0.04], &keep(0.0)));
     }
 
     #[test]
