@@ -177,14 +177,29 @@ pub struct PlacePlan {
     pub retract: Vec<[f64; 3]>,
 }
 
-/// How the object comes onto its spot.
+/// How the object comes onto its spot, in the order they are tried: the first two of each kind
+/// only with the fingers ([`PlaceContext::fingers`]), and only where they apply.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Approach {
-    /// From above: down from [`PRE_PLACE`] above the release, after carrying the object's centre
-    /// at height `over` to above the spot when given ([`PlaceContext::transfer_height`]).
-    TopDown { over: Option<f64> },
-    /// Horizontally, through the front of a container onto a shelf.
+    /// Top-down, carried over the place's top first ([`PlaceContext::transfer_height`]).
+    OverTheTop,
+    /// Top-down, from in front of a container's opening ([`PlaceContext::entry`]).
+    Through,
+    /// Top-down: down from [`PRE_PLACE`] above the release.
+    Above,
+    /// Horizontally onto a shelf, along the container's opening ([`PlaceContext::entry`]).
+    InsertThrough,
+    /// Horizontally onto a shelf, from the arm's side.
     Insert,
+}
+
+/// The object's centres stage by stage (the last is the release pose), and the grasp points of
+/// the retreat after the release.
+type Stages = (Vec<[f64; 3]>, Vec<[f64; 3]>);
+
+impl Approach {
+    const TOP_DOWN: [Approach; 3] = [Approach::OverTheTop, Approach::Through, Approach::Above];
+    const INSERTION: [Approach; 2] = [Approach::InsertThrough, Approach::Insert];
 }
 
 /// Everything the planner needs to know about the held object and the place.
@@ -330,16 +345,10 @@ impl PlaceContext<'_> {
             } else {
                 &[0.0, -0.2, 0.2, -0.4]
             };
-            // Over the top when that fits and can be reached, else straight from above.
-            let approaches: Vec<Approach> = if top {
-                let over = self
-                    .transfer_height(s)
-                    .map(|h| Approach::TopDown { over: Some(h) });
-                over.into_iter()
-                    .chain([Approach::TopDown { over: None }])
-                    .collect()
+            let approaches: &[Approach] = if top {
+                &Approach::TOP_DOWN
             } else {
-                vec![Approach::Insert]
+                &Approach::INSERTION
             };
             let mut tried = 0;
             for c in candidate_spots(s, half[0].min(half[1]), step, prefer) {
@@ -369,6 +378,69 @@ impl PlaceContext<'_> {
         best.map(|(_, p)| p)
     }
 
+    /// The object's centre stage by stage down onto `spot` (release height `z`), and the grasp
+    /// points of the retreat after the release, for a top-down `approach`; `None` where it does
+    /// not apply.
+    fn top_down_stages(
+        &self,
+        base: [f64; 3],
+        s: &Surface,
+        spot: [f64; 2],
+        z: f64,
+        approach: Approach,
+    ) -> Option<Stages> {
+        let mut stages = vec![[spot[0], spot[1], z + PRE_PLACE], [spot[0], spot[1], z]];
+        match approach {
+            Approach::OverTheTop => stages.insert(0, [spot[0], spot[1], self.transfer_height(s)?]),
+            Approach::Through => {
+                let entry = self.entry(s, spot)?;
+                stages.insert(0, [entry[0], entry[1], z + PRE_PLACE]);
+            }
+            _ => {}
+        }
+        let release = grasp_for(self.robot, base, stages[stages.len() - 1], &self.held).0;
+        Some((
+            stages,
+            vec![[release[0], release[1], release[2] + PRE_PLACE]],
+        ))
+    }
+
+    /// Like [`PlaceContext::top_down_stages`] for a horizontal insertion onto a shelf.
+    fn insertion_stages(
+        &self,
+        base: [f64; 3],
+        s: &Surface,
+        spot: [f64; 2],
+        z: f64,
+        approach: Approach,
+    ) -> Option<Stages> {
+        let (u, out) = if approach == Approach::InsertThrough {
+            let entry = self.entry(s, spot)?;
+            (
+                normalize2([spot[0] - entry[0], spot[1] - entry[1]])?,
+                dist2(entry, spot),
+            )
+        } else {
+            let shoulder = base_to_world(base, self.robot.arm.shoulder);
+            let u = normalize2([spot[0] - shoulder[0], spot[1] - shoulder[1]])?;
+            let r = self.half()[0].hypot(self.half()[1]);
+            (u, insertion_distance(s, spot, u) + r + 0.06)
+        };
+        let lifted = z + 0.015;
+        let stages = vec![
+            [spot[0] - u[0] * out, spot[1] - u[1] * out, lifted],
+            [spot[0], spot[1], lifted],
+            [spot[0], spot[1], z],
+        ];
+        let release = grasp_for(self.robot, base, stages[2], &self.held).0;
+        let retract = [
+            release[0] - u[0] * out,
+            release[1] - u[1] * out,
+            release[2] + 0.01,
+        ];
+        Some((stages, vec![retract]))
+    }
+
     fn plan_spot(
         &self,
         base: [f64; 3],
@@ -381,45 +453,10 @@ impl PlaceContext<'_> {
         let hz = self.object.half_extents[2];
         let z = s.center[2] + hz + RELEASE_GAP;
         let g = |c: [f64; 3]| grasp_for(self.robot, base, c, &self.held).0;
-        let (stages, retract) = if let Approach::TopDown { over } = approach {
-            let mut stages = vec![[spot[0], spot[1], z + PRE_PLACE], [spot[0], spot[1], z]];
-            if let Some(high) = over {
-                stages.insert(0, [spot[0], spot[1], high]);
-            } else if let Some(entry) = self.entry(s, spot) {
-                stages.insert(0, [entry[0], entry[1], z + PRE_PLACE]);
-            }
-            let release = g(stages[stages.len() - 1]);
-            (
-                stages,
-                vec![[release[0], release[1], release[2] + PRE_PLACE]],
-            )
+        let (stages, retract) = if Approach::INSERTION.contains(&approach) {
+            self.insertion_stages(base, s, spot, z, approach)?
         } else {
-            let shoulder = base_to_world(base, self.robot.arm.shoulder);
-            let entry = self.entry(s, spot);
-            let u = match entry {
-                Some(e) => normalize2([spot[0] - e[0], spot[1] - e[1]])?,
-                None => normalize2([spot[0] - shoulder[0], spot[1] - shoulder[1]])?,
-            };
-            let r = self.half()[0].hypot(self.half()[1]);
-            let out = match entry {
-                Some(e) => dist2(e, spot),
-                None => insertion_distance(s, spot, u) + r + 0.06,
-            };
-            let lifted = z + 0.015;
-            let stages = vec![
-                [spot[0] - u[0] * out, spot[1] - u[1] * out, lifted],
-                [spot[0], spot[1], lifted],
-                [spot[0], spot[1], z],
-            ];
-            let release = g(stages[2]);
-            (
-                stages,
-                vec![[
-                    release[0] - u[0] * out,
-                    release[1] - u[1] * out,
-                    release[2] + 0.01,
-                ]],
-            )
+            self.top_down_stages(base, s, spot, z, approach)?
         };
         let arm = &self.robot.arm;
         let ok = stages
@@ -431,7 +468,7 @@ impl PlaceContext<'_> {
             surface: index,
             spot,
             surface_z: s.center[2],
-            top_down: approach != Approach::Insert,
+            top_down: !Approach::INSERTION.contains(&approach),
             pitch,
             half_height: hz,
             stages,
