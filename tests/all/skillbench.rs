@@ -219,3 +219,15 @@ fn with_fingers_too_a_centroid_pick_scores_clearly_below_the_built_in_pick() {
         profile,
     );
 }
+
+#[test]
+fn a_put_that_lets_go_over_the_middle_scores_clearly_below_the_built_in_put() {
+    let action = homie_plugin_api::Action::Put;
+    reference_scores_clearly_below(action, "drop-put", "drop_put_skill.py", 60, None);
+}
+
+#[test]
+fn a_straight_pull_scores_clearly_below_the_built_in_open() {
+    let action = homie_plugin_api::Action::Open;
+    reference_scores_clearly_below(action, "straight-pull", "straight_pull_skill.py", 60, None);
+}
