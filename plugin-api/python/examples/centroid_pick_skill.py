@@ -16,12 +16,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from homie_plugin import command, run_skill  # noqa: E402
-from pick_skill import Arm, arm_cmd, finite, joint_distance, solve, world_to_base  # noqa: E402
+from pick_skill import Arm, arm_cmd, solve, world_to_base  # noqa: E402
+from reference_skill import JointWatch  # noqa: E402
 
 LIFT = 0.15  # m the grasp point rises after closing
-ARRIVED = 0.02  # rad (or m for the torso): joints this close to their goal have arrived
 CLOSE_TICKS = 15  # ticks the gripper gets to close
-SETTLED_TICKS = 10  # ticks without joint motion that also count as arrived
 
 
 class CentroidPick:
@@ -32,9 +31,8 @@ class CentroidPick:
         if request.get("action") != "Pick":
             raise ValueError("centroid-pick only picks")
         self.arm = Arm(request["robot"]["arm"])
-        self.budget = request["budget_ticks"]
+        self.joints = JointWatch(request["budget_ticks"])
         self.phase, self.goal, self.ticks = "reach", None, 0
-        self.last, self.still = None, 0
 
     def end(self):
         """Ends the attempt."""
@@ -42,11 +40,10 @@ class CentroidPick:
 
     def step(self, obs):
         """One tick of the current phase."""
-        if obs["tick"] >= self.budget:
-            return command(status="failed", reason="no result within the budget")
-        base, q = tuple(obs["base"]), tuple(obs["arm"])
-        if not (finite(*base) and finite(*q)):
-            return command(status="failed", reason="invalid observation")
+        failure = self.joints.observe(obs)
+        if failure:
+            return failure
+        base = self.joints.base
         if self.goal is None:
             centre = world_to_base(base, tuple(obs["target"]["position"]))
             self.goal = solve(self.arm, centre, 0.0)
@@ -54,24 +51,20 @@ class CentroidPick:
             self.lifted = solve(self.arm, lifted, 0.0) if self.goal else None
             if self.goal is None or self.lifted is None:
                 return command(status="failed", reason="the centroid is out of reach")
-        self.still = self.still + 1 if self.last and joint_distance(q, self.last) < 1e-4 else 0
-        self.last = q
         if self.phase == "reach":
-            if self._arrived(q, self.goal):
-                self.phase, self.still = "close", 0
+            if self.joints.arrived(self.goal):
+                self.phase = "close"
+                self.joints.restart()
             return arm_cmd(self.goal, gripper="open")
         if self.phase == "close":
             self.ticks += 1
             if self.ticks >= CLOSE_TICKS:
-                self.phase, self.still = "lift", 0
+                self.phase = "lift"
+                self.joints.restart()
             return arm_cmd(self.goal, gripper="close")
-        if self._arrived(q, self.lifted):
+        if self.joints.arrived(self.lifted):
             return command(status="done")
         return arm_cmd(self.lifted)
-
-    def _arrived(self, q, goal):
-        """At the goal, or stopped short of it (a joint tracking error or a blocked arm)."""
-        return joint_distance(q, goal) < ARRIVED or self.still >= SETTLED_TICKS
 
 
 if __name__ == "__main__":

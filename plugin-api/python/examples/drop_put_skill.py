@@ -19,11 +19,10 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from homie_plugin import command, run_skill  # noqa: E402
-from pick_skill import Arm, arm_cmd, finite, joint_distance, solve, world_to_base  # noqa: E402
+from pick_skill import Arm, arm_cmd, finite, solve, world_to_base  # noqa: E402
+from reference_skill import JointWatch  # noqa: E402
 
 DROP = 0.10  # m between the surface and the grasp point, over the object's height
-ARRIVED = 0.02  # rad (or m for the torso): joints this close to their goal have arrived
-SETTLED_TICKS = 10  # ticks without joint motion that also count as arrived
 RELEASE_TICKS = 30  # ticks the open gripper waits for the object to fall and settle
 PITCHES = (-math.pi / 2.0, 0.0)  # gripper pointing down, else level
 
@@ -41,9 +40,8 @@ class DropPut:
             raise ValueError("drop-put needs a place with finite surfaces")
         self.arm = Arm(request["robot"]["arm"])
         self.height = 2.0 * request["target"]["half_extents"][2]
-        self.budget = request["budget_ticks"]
+        self.joints = JointWatch(request["budget_ticks"])
         self.phase, self.goal, self.ticks = "reach", None, 0
-        self.last, self.still = None, 0
 
     def end(self):
         """Ends the attempt."""
@@ -51,19 +49,15 @@ class DropPut:
 
     def step(self, obs):
         """One tick of the current phase."""
-        if obs["tick"] >= self.budget:
-            return command(status="failed", reason="no result within the budget")
-        base, q = tuple(obs["base"]), tuple(obs["arm"])
-        if not (finite(*base) and finite(*q)):
-            return command(status="failed", reason="invalid observation")
+        failure = self.joints.observe(obs)
+        if failure:
+            return failure
         if self.goal is None:
-            self.goal = self._release_pose(base)
+            self.goal = self._release_pose(self.joints.base)
             if self.goal is None:
                 return command(status="failed", reason="no surface of the place is within reach")
-        self.still = self.still + 1 if self.last and joint_distance(q, self.last) < 1e-4 else 0
-        self.last = q
         if self.phase == "reach":
-            if joint_distance(q, self.goal) < ARRIVED or self.still >= SETTLED_TICKS:
+            if self.joints.arrived(self.goal):
                 self.phase = "release"
             return arm_cmd(self.goal)
         self.ticks += 1

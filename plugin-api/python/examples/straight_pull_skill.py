@@ -19,13 +19,11 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
 from homie_plugin import command, run_skill  # noqa: E402
-from pick_skill import (  # noqa: E402
-    Arm, arm_cmd, dist2, finite, joint_distance, solve, solve_near, world_to_base)
+from pick_skill import Arm, arm_cmd, dist2, finite, solve, solve_near, world_to_base  # noqa: E402
+from reference_skill import JointWatch  # noqa: E402
 
 SPEED = 0.15  # m/s of the grasp point along the line
 MARGIN = {"prismatic": 0.03, "revolute": 0.08}  # m or rad past the threshold before letting go
-ARRIVED = 0.02  # rad (or m for the torso): joints this close to their goal have arrived
-SETTLED_TICKS = 10  # ticks without joint motion that also count as arrived
 CLOSE_TICKS = 10  # ticks the gripper gets to close on the handle
 RELEASE_TICKS = 5  # ticks the gripper gets to open at the end
 DT = 1.0 / 30.0
@@ -61,9 +59,8 @@ class StraightPull:
         self.direction = (sign * front[0], sign * front[1])
         self.distance = 2.0 * travel(joint, self.goal_position)
         self.arm = Arm(request["robot"]["arm"])
-        self.budget = request["budget_ticks"]
+        self.joints = JointWatch(request["budget_ticks"])
         self.phase, self.goal, self.ticks, self.start = "reach", None, 0, None
-        self.last, self.still = None, 0
 
     def end(self):
         """Ends the attempt."""
@@ -71,16 +68,15 @@ class StraightPull:
 
     def step(self, obs):
         """One tick of the current phase."""
-        if obs["tick"] >= self.budget:
-            return command(status="failed", reason="no result within the budget")
-        base, q = tuple(obs["base"]), tuple(obs["arm"])
+        failure = self.joints.observe(obs)
+        if failure:
+            return failure
+        base, q = self.joints.base, self.joints.q
         handle = obs["target"].get("handle")
-        if not (finite(*base) and finite(*q)) or handle is None or not finite(*handle):
+        if handle is None or not finite(*handle):
             return command(status="failed", reason="invalid observation")
-        self.still = self.still + 1 if self.last and joint_distance(q, self.last) < 1e-4 else 0
-        self.last = q
         if self.phase == "reach":
-            return self._reach(base, q, handle)
+            return self._reach(base, handle)
         if self.phase == "grasp":
             self.ticks += 1
             if self.ticks >= CLOSE_TICKS:
@@ -99,13 +95,13 @@ class StraightPull:
             return command(status="done")
         return arm_cmd(q, gripper="open")
 
-    def _reach(self, base, q, handle):
+    def _reach(self, base, handle):
         """Joints straight to the handle, then the grasp."""
         if self.goal is None:
             self.goal = solve(self.arm, world_to_base(base, tuple(handle)), 0.0)
             if self.goal is None:
                 return command(status="failed", reason="the handle is out of reach")
-        if joint_distance(q, self.goal) < ARRIVED or self.still >= SETTLED_TICKS:
+        if self.joints.arrived(self.goal):
             self.phase, self.ticks = "grasp", 0
         return arm_cmd(self.goal, gripper="open")
 
@@ -118,8 +114,7 @@ class StraightPull:
         goal = solve_near(self.arm, world_to_base(base, point), 0.0, q[0], q)
         if goal is None:
             return command(status="failed", reason="the line leaves the arm's reach")
-        if s >= self.distance and (joint_distance(q, goal) < ARRIVED
-                                   or self.still >= SETTLED_TICKS):
+        if s >= self.distance and self.joints.arrived(goal):
             return command(status="failed", reason="the end of the line, the joint short of it")
         return arm_cmd(goal, gripper="close")
 
