@@ -2,8 +2,9 @@
 //!
 //! Closed-loop low-level policies for homie, written against [`homie_plugin_api`] only, exactly
 //! as a third party would write them: `navigate`, `pick`, `put`, `open` and `close` on the
-//! privileged observation, and `explore`, a Go to that finds its target with the camera, the
-//! lidar and the detector under the perception observation.
+//! privileged observation; `explore`, a Go to that finds its target with the camera, the
+//! lidar and the detector under the perception observation; and `look_pick`, the pick that
+//! finds its target with the camera first.
 //! They are stepped at the control rate and only return [`homie_plugin_api::SkillCommand`]s
 //! (base velocity, arm targets, gripper, status); the host integrates everything through physics.
 
@@ -19,6 +20,7 @@ pub mod ik;
 pub mod motion;
 pub mod navigate;
 pub mod open_close;
+pub mod perceive;
 mod phase;
 pub mod pick;
 pub mod put;
@@ -35,7 +37,15 @@ pub use put::Put;
 use homie_plugin_api::Skill;
 
 /// Names of the built-in skills, in registry order.
-pub const SKILL_NAMES: [&str; 6] = ["navigate", "pick", "put", "open", "close", "explore"];
+pub const SKILL_NAMES: [&str; 7] = [
+    "navigate",
+    "pick",
+    "put",
+    "open",
+    "close",
+    "explore",
+    "look_pick",
+];
 
 /// One fresh instance of every built-in skill, in [`SKILL_NAMES`] order.
 pub fn builtin_skills() -> Vec<Box<dyn Skill>> {
@@ -46,7 +56,7 @@ pub fn builtin_skills() -> Vec<Box<dyn Skill>> {
 }
 
 /// A fresh instance of the built-in skill called `name` (`navigate`, `pick`, `put`, `open`,
-/// `close`, `explore`), or `None` for an unknown name.
+/// `close`, `explore`, `look_pick`), or `None` for an unknown name.
 pub fn builtin_skill(name: &str) -> Option<Box<dyn Skill>> {
     match name {
         "navigate" => Some(Box::new(Navigate::new())),
@@ -55,6 +65,7 @@ pub fn builtin_skill(name: &str) -> Option<Box<dyn Skill>> {
         "open" => Some(Box::new(OpenClose::open())),
         "close" => Some(Box::new(OpenClose::close())),
         "explore" => Some(Box::new(Explore::new())),
+        "look_pick" => Some(Box::new(Pick::by_sight())),
         _ => None,
     }
 }
@@ -84,6 +95,7 @@ mod tests {
                 vec![Action::Open],
                 vec![Action::Close],
                 vec![Action::GoTo],
+                vec![Action::Pick],
             ]
         );
         for info in &infos {

@@ -1,6 +1,7 @@
 //! The perception observation end to end: trials in the planner loop whose Go to finds its
 //! target with the camera, the lidar and the detector (the built-in `explore` skill, and a
-//! Python process skill that receives the images), reproducible to the byte.
+//! Python process skill that receives the images) and whose Pick finds it with the camera (the
+//! built-in `look_pick`), reproducible to the byte.
 
 use homie::experiment::{Experiment, Silent};
 use homie::world::Profile;
@@ -11,10 +12,10 @@ use std::path::Path;
 /// The task the trials run: its first subtask is a Go to an object in another room.
 const TASK: &str = "t001";
 
-/// Runs the bundled configuration's `TASK` once under the perception profile, Go to bound to
-/// `go_to` (built in, or the process plugin of that name in `plugins`), into `dir`; returns the
-/// journal's records.
-fn perception_trial(dir: &Path, go_to: &str, plugins: &str) -> Vec<Value> {
+/// Runs the bundled configuration's `TASK` once under the perception profile, each action of
+/// `skills` bound to its skill (built in, or the process plugin of that name in `plugins`),
+/// into `dir`; returns the journal's records.
+fn perception_trial(dir: &Path, skills: &[(Action, &str)], plugins: &str) -> Vec<Value> {
     let root = homie_tests::root();
     let text = std::fs::read_to_string(root.join("config.toml")).expect("bundled config");
     let text = text.replace(
@@ -32,9 +33,13 @@ fn perception_trial(dir: &Path, go_to: &str, plugins: &str) -> Vec<Value> {
     experiment.config = experiment
         .config
         .with_trials(1)
-        .with_profile(Profile::Perception)
-        .with_skill(Action::GoTo, go_to)
-        .expect("a known skill");
+        .with_profile(Profile::Perception);
+    for &(action, skill) in skills {
+        experiment.config = experiment
+            .config
+            .with_skill(action, skill)
+            .expect("a known skill");
+    }
     experiment
         .run(&dir.join("run"), &mut Silent)
         .expect("the trial runs");
@@ -65,22 +70,27 @@ fn attempts(records: &[Value]) -> Vec<(String, Value)> {
     out
 }
 
-/// Checks that every Go to ran on the skill whose info names it `skill` under perception, and everything else (the
-/// privileged built-ins) on privileged state, and that the trial ended.
-fn check_observations(records: &[Value], skill: &str) {
+/// Checks that every attempt of each action of `perceiving` (its name as the journal writes it)
+/// ran on the skill whose info names it as paired there, under perception, that there was at
+/// least one, and that everything else (the privileged built-ins) ran on privileged state, and
+/// that the trial ended.
+fn check_observations(records: &[Value], perceiving: &[(&str, &str)]) {
     let attempts = attempts(records);
-    let go_to: Vec<&Value> = attempts
-        .iter()
-        .filter(|(action, _)| action == "Go to")
-        .map(|(_, a)| a)
-        .collect();
-    assert!(!go_to.is_empty(), "{records:?}");
-    for attempt in &go_to {
-        assert_eq!(attempt["skill"], skill, "{attempt}");
-        assert_eq!(attempt["observation"], "perception", "{attempt}");
-        assert!(attempt["ticks"].as_u64().expect("ticks") > 0, "{attempt}");
+    for &(name, skill) in perceiving {
+        let of_action: Vec<&Value> = attempts
+            .iter()
+            .filter(|(action, _)| action == name)
+            .map(|(_, a)| a)
+            .collect();
+        assert!(!of_action.is_empty(), "no {name}: {records:?}");
+        for attempt in &of_action {
+            assert_eq!(attempt["skill"], skill, "{attempt}");
+            assert_eq!(attempt["observation"], "perception", "{attempt}");
+            assert!(attempt["ticks"].as_u64().expect("ticks") > 0, "{attempt}");
+        }
     }
-    for (action, attempt) in attempts.iter().filter(|(action, _)| action != "Go to") {
+    let privileged = |action: &String| perceiving.iter().all(|(name, _)| name != action);
+    for (action, attempt) in attempts.iter().filter(|(action, _)| privileged(action)) {
         assert!(attempt.get("observation").is_none(), "{action}: {attempt}");
     }
     assert!(
@@ -91,11 +101,12 @@ fn check_observations(records: &[Value], skill: &str) {
 }
 
 #[test]
-fn a_perception_trial_runs_with_the_explore_skill_and_repeats_to_the_byte() {
+fn a_perception_trial_runs_with_the_explore_and_look_pick_skills_and_repeats_to_the_byte() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let records = perception_trial(&dir.path().join("a"), "explore", "");
-    check_observations(&records, "explore");
-    let again = perception_trial(&dir.path().join("b"), "explore", "");
+    let skills = [(Action::GoTo, "explore"), (Action::Pick, "look_pick")];
+    let records = perception_trial(&dir.path().join("a"), &skills, "");
+    check_observations(&records, &[("Go to", "explore"), ("Pick", "look_pick")]);
+    let again = perception_trial(&dir.path().join("b"), &skills, "");
     assert_eq!(records, again, "the same seed gives the same journal");
 }
 
@@ -107,8 +118,8 @@ fn a_python_skill_receives_the_camera_and_finds_its_target_by_it() {
         "[plugins.py-look]\nkind = \"process\"\ncommand = \"python3\"\nargs = [{:?}]\n",
         script.display().to_string()
     );
-    let records = perception_trial(dir.path(), "py-look", &plugin);
-    check_observations(&records, "perception-go-to");
+    let records = perception_trial(dir.path(), &[(Action::GoTo, "py-look")], &plugin);
+    check_observations(&records, &[("Go to", "perception-go-to")]);
     // The skill knows nothing but what it sees: a Go to it reports done is one it found.
     let found = attempts(&records)
         .into_iter()

@@ -3,6 +3,7 @@
 
 use homie::experiment::Experiment;
 use homie::skillbench::{BenchOptions, BenchReport, EpisodeJournal, Outcome, run_bench};
+use homie_plugin_api::ObservationMode;
 use std::path::Path;
 use std::process::Command;
 
@@ -133,13 +134,20 @@ fn the_command_prints_a_table_and_refuses_bad_options_with_status_2() {
 }
 
 /// The bundled experiment with `action` (its `[skills]` key) bound to the Python example
-/// `script` as the process plugin `plugin`, written as its own configuration in `dir`.
-fn reference_config(dir: &Path, action: &str, plugin: &str, script: &str) -> std::path::PathBuf {
+/// `script` (given `args` after it) as the process plugin `plugin`, written as its own
+/// configuration in `dir`.
+fn reference_config(
+    dir: &Path,
+    action: &str,
+    plugin: &str,
+    script: &str,
+    args: &[&str],
+) -> std::path::PathBuf {
     let root = homie_tests::root();
     let text = format!(
         "[experiment]\nname = {plugin:?}\ntasks = [{tasks:?}]\nseed = 2025\noutput = {out:?}\n\n\
          [planner]\nname = \"oracle\"\n\n[skills]\n{action} = {plugin:?}\n\n\
-         [plugins.{plugin}]\nkind = \"process\"\ncommand = \"python3\"\nargs = [{script:?}]\n",
+         [plugins.{plugin}]\nkind = \"process\"\ncommand = \"python3\"\nargs = [{script:?}{args}]\n",
         tasks = root.join("scenes/tasks").display().to_string(),
         out = dir.display().to_string(),
         script = root
@@ -147,15 +155,22 @@ fn reference_config(dir: &Path, action: &str, plugin: &str, script: &str) -> std
             .join(script)
             .display()
             .to_string(),
+        args = args.iter().map(|a| format!(", {a:?}")).collect::<String>(),
     );
     let path = dir.join(format!("{plugin}.toml"));
     std::fs::write(&path, text).expect("writes");
     path
 }
 
-/// Benchmarks `action` on `episodes` episodes with the reference plugin and with the built-in
-/// skill, under `profile` (the configuration's own setting when `None`), and checks that the
-/// reference's interval lies wholly below the built-in's.
+/// A reference policy: the process plugin `plugin` running the Python example `script` with
+/// `args`.
+struct Reference<'a> {
+    plugin: &'a str,
+    script: &'a str,
+    args: &'a [&'a str],
+}
+
+/// [`reference_scores_clearly_below_skill`] against the bundled configuration's own skill.
 fn reference_scores_clearly_below(
     action: homie_plugin_api::Action,
     plugin: &str,
@@ -163,15 +178,45 @@ fn reference_scores_clearly_below(
     episodes: u32,
     profile: Option<homie::world::Profile>,
 ) {
+    let reference = Reference {
+        plugin,
+        script,
+        args: &[],
+    };
+    reference_scores_clearly_below_skill(action, &reference, None, episodes, profile);
+}
+
+/// Benchmarks `action` on `episodes` episodes with the reference plugin and with the built-in
+/// skill (`built_in`, or the bundled configuration's), under `profile` (the configuration's own
+/// setting when `None`), and checks that the reference's interval lies wholly below the
+/// built-in's; the built-in's report.
+fn reference_scores_clearly_below_skill(
+    action: homie_plugin_api::Action,
+    reference: &Reference<'_>,
+    built_in: Option<&str>,
+    episodes: u32,
+    profile: Option<homie::world::Profile>,
+) -> homie::skillbench::ActionReport {
+    let Reference {
+        plugin,
+        script,
+        args,
+    } = *reference;
     let dir = tempfile::tempdir().expect("tempdir");
     let options = BenchOptions {
         per_action: episodes,
         actions: vec![action],
     };
-    let run = |config: &Path, out: &str| {
+    let run = |config: &Path, out: &str, skill: Option<&str>| {
         let mut experiment = Experiment::load(config).expect("config");
         if let Some(profile) = profile {
             experiment.config = experiment.config.with_profile(profile);
+        }
+        if let Some(skill) = skill {
+            experiment.config = experiment
+                .config
+                .with_skill(action, skill)
+                .expect("built in");
         }
         let report =
             run_bench(&experiment, &options, &dir.path().join(out), &mut |_, _| {}).expect("runs");
@@ -179,11 +224,18 @@ fn reference_scores_clearly_below(
     };
     let key = homie::skillbench::action_key(action);
     let reference = run(
-        &reference_config(dir.path(), &key, plugin, script),
+        &reference_config(dir.path(), &key, plugin, script, args),
         "reference",
+        None,
     );
-    let built_in = run(&homie_tests::root().join("config.toml"), "built-in");
+    let built_in = run(
+        &homie_tests::root().join("config.toml"),
+        "built-in",
+        built_in,
+    );
     assert_eq!(reference.skill, plugin);
+    // Both took the setting's observation (a skill that cannot is given privileged state).
+    assert_eq!(reference.observation, built_in.observation);
     let (low, high) = (
         reference.success.expect("ran"),
         built_in.success.expect("ran"),
@@ -193,6 +245,7 @@ fn reference_scores_clearly_below(
         low.clearly_below(&high),
         "{plugin} {low:?} against the built-in {high:?}"
     );
+    built_in
 }
 
 #[test]
@@ -230,4 +283,18 @@ fn a_put_that_lets_go_over_the_middle_scores_clearly_below_the_built_in_put() {
 fn a_straight_pull_scores_clearly_below_the_built_in_open() {
     let action = homie_plugin_api::Action::Open;
     reference_scores_clearly_below(action, "straight-pull", "straight_pull_skill.py", 60, None);
+}
+
+#[test]
+fn under_perception_a_centroid_pick_scores_clearly_below_look_pick() {
+    let action = homie_plugin_api::Action::Pick;
+    let reference = Reference {
+        plugin: "centroid-pick",
+        script: "centroid_pick_skill.py",
+        args: &["--perception"],
+    };
+    let profile = Some(homie::world::Profile::Perception);
+    let built_in =
+        reference_scores_clearly_below_skill(action, &reference, Some("look_pick"), 100, profile);
+    assert_eq!(built_in.observation, ObservationMode::Perception);
 }

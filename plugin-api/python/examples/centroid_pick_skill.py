@@ -6,21 +6,31 @@ straight there (the host holds them to their speed limits), closes the gripper a
 grasp point 0.15 m. It is the floor a real pick policy has to clear: ``homie skills bench``
 compares them (docs/skills.md). The kinematics come from ``pick_skill.py`` beside it.
 
-Run: ``python3 centroid_pick_skill.py [--framing lines|length]`` (homie starts it for you).
+With ``--perception`` it also takes the perception observation (no target pose): it asks for the
+head camera (160 × 120, a frame every 3 ticks), waits for the first frame in which the detector
+boxes the target, and takes as the centroid the point seen at the box's centre, pushed 3 cm
+further along the line of sight (into the object, whose front face is what the camera sees). It
+neither turns to look for a target out of view nor checks that the box is the target's.
+
+Run: ``python3 centroid_pick_skill.py [--perception] [--framing lines|length]`` (homie starts it
+for you).
 """
 
+import math
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 
-from homie_plugin import command, run_skill  # noqa: E402
+from homie_plugin import back_project, command, depth_at, detection_center, run_skill  # noqa: E402
 from pick_skill import Arm, arm_cmd, solve, world_to_base  # noqa: E402
 from reference_skill import JointWatch  # noqa: E402
 
 LIFT = 0.15  # m the grasp point rises after closing
 CLOSE_TICKS = 15  # ticks the gripper gets to close
+CAMERA = {"width": 160, "height": 120, "every_ticks": 3}  # asked for with --perception
+BEHIND_FACE = 0.03  # m the centroid is taken behind the face seen at the box's centre
 
 
 class CentroidPick:
@@ -33,6 +43,8 @@ class CentroidPick:
         self.arm = Arm(request["robot"]["arm"])
         self.joints = JointWatch(request["budget_ticks"])
         self.phase, self.goal, self.ticks = "reach", None, 0
+        self.camera = request.get("camera")
+        self.perceives = request.get("observation") == "perception"
 
     def end(self):
         """Ends the attempt."""
@@ -43,9 +55,10 @@ class CentroidPick:
         failure = self.joints.observe(obs)
         if failure:
             return failure
-        base = self.joints.base
         if self.goal is None:
-            centre = world_to_base(base, tuple(obs["target"]["position"]))
+            centre = self.centre(obs)
+            if centre is None:
+                return command()  # no box yet: wait for the next frame
             self.goal = solve(self.arm, centre, 0.0)
             lifted = (centre[0], centre[1], centre[2] + LIFT)
             self.lifted = solve(self.arm, lifted, 0.0) if self.goal else None
@@ -66,6 +79,29 @@ class CentroidPick:
             return command(status="done")
         return arm_cmd(self.lifted)
 
+    def centre(self, obs):
+        """The object's centre in the base frame: the privileged target's, or under perception
+        the point seen at the centre of the detector's box, ``BEHIND_FACE`` further along the
+        line of sight (``None`` until a frame has one)."""
+        if not self.perceives:
+            return world_to_base(self.joints.base, tuple(obs["target"]["position"]))
+        frame, detection = obs.get("camera"), obs.get("detection")
+        if frame is None or detection is None or self.camera is None:
+            return None
+        u, v = detection_center(detection)
+        depth = depth_at(frame, int(u), int(v))
+        if not depth:
+            return None
+        seen = back_project(self.camera, u, v, depth)
+        eye = self.camera["mount"]
+        ray = [seen[k] - eye[k] for k in range(3)]
+        length = math.sqrt(sum(c * c for c in ray)) or 1.0
+        return tuple(seen[k] + ray[k] / length * BEHIND_FACE for k in range(3))
+
 
 if __name__ == "__main__":
-    run_skill(CentroidPick(), name="centroid-pick", actions=["Pick"])
+    if "--perception" in sys.argv[1:]:
+        run_skill(CentroidPick(), name="centroid-pick", actions=["Pick"], perception=True,
+                  camera=CAMERA, profiles=["emmoe", "realistic", "perception"])
+    else:
+        run_skill(CentroidPick(), name="centroid-pick", actions=["Pick"])

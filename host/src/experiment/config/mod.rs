@@ -509,7 +509,7 @@ mod tests {
     }
 
     #[test]
-    fn perception_binds_go_to_to_explore_unless_the_file_names_a_skill() {
+    fn perception_binds_go_to_and_pick_to_their_camera_skills_unless_the_file_names_one() {
         let dir = tempfile::tempdir().expect("tempdir");
         let text = format!("{MINIMAL}\n[world]\nprofile = \"perception\"\n");
         let config = load(&write(dir.path(), &text)).expect("perception config");
@@ -517,9 +517,12 @@ mod tests {
         assert_eq!(world.observation, ObservationMode::Perception);
         assert!(world.noise.detector_miss > 0.0 && world.noise.detector_false_positive > 0.0);
         assert_eq!(config.skill_bindings()[&Action::GoTo], "explore");
-        // Back to privileged: back to navigate.
+        assert_eq!(config.skill_bindings()[&Action::Pick], "look_pick");
+        assert_eq!(config.skill_bindings()[&Action::Put], "put");
+        // Back to privileged: back to navigate and pick.
         let config = config.with_profile(crate::world::Profile::Emmoe);
         assert_eq!(config.skill_bindings()[&Action::GoTo], "navigate");
+        assert_eq!(config.skill_bindings()[&Action::Pick], "pick");
         // A skill the file names stays, whatever the profile.
         let text = format!(
             "{MINIMAL}\n[skills]\ngo_to = \"navigate\"\n[world]\nobservation = \"perception\"\n"

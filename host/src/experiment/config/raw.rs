@@ -88,11 +88,20 @@ pub(crate) struct PlannerSection {
     pub(crate) options: BTreeMap<String, String>,
 }
 
-/// The built-in Go to skill for an observation mode.
-fn builtin_go_to(observation: ObservationMode) -> &'static str {
-    match observation {
-        ObservationMode::Privileged => "navigate",
-        ObservationMode::Perception => "explore",
+/// The built-in skill for `action` under an observation mode: the privileged skills
+/// (`navigate`, `pick`, …) on privileged state; `explore` and `look_pick` under perception, where
+/// Go to and Pick must find their target with the camera.
+fn builtin_skill(action: Action, observation: ObservationMode) -> &'static str {
+    let perceives = observation == ObservationMode::Perception;
+    match action {
+        Action::GoTo if perceives => "explore",
+        Action::GoTo => "navigate",
+        Action::Pick if perceives => "look_pick",
+        Action::Pick => "pick",
+        Action::Put => "put",
+        Action::Open => "open",
+        Action::Close => "close",
+        Action::End => "",
     }
 }
 
@@ -115,24 +124,27 @@ pub(crate) struct SkillsSection {
 impl Default for SkillsSection {
     /// Each action bound to the built-in skill of its name.
     fn default() -> Self {
-        let skill = |name: &str| unwritten(name.to_string());
+        let skill =
+            |action| unwritten(builtin_skill(action, ObservationMode::Privileged).to_string());
         SkillsSection {
-            go_to: skill(builtin_go_to(ObservationMode::Privileged)),
-            pick: skill("pick"),
-            put: skill("put"),
-            open: skill("open"),
-            close: skill("close"),
+            go_to: skill(Action::GoTo),
+            pick: skill(Action::Pick),
+            put: skill(Action::Put),
+            open: skill(Action::Open),
+            close: skill(Action::Close),
         }
     }
 }
 
 impl SkillsSection {
-    /// Go to bound, unless the file (or an option: any binding with a position) names its
-    /// skill, to the built-in skill for `observation`: `navigate` on privileged state,
-    /// `explore` under perception.
+    /// Each action whose skill the file (or an option: any binding with a position) does not
+    /// name bound to the built-in skill for `observation`: `navigate` and `pick` on privileged
+    /// state, `explore` and `look_pick` under perception.
     pub(crate) fn follow_observation(&mut self, observation: ObservationMode) {
-        if self.go_to.span() == (0..0) {
-            self.go_to = unwritten(builtin_go_to(observation).to_string());
+        for action in Action::ALL {
+            if let Some(slot) = self.slot_mut(action).filter(|s| s.span() == (0..0)) {
+                *slot = unwritten(builtin_skill(action, observation).to_string());
+            }
         }
     }
 
@@ -147,7 +159,6 @@ impl SkillsSection {
         ]
     }
 
-    /// The bindings as a map.
     /// The binding of `action`, to set.
     pub(crate) fn slot_mut(&mut self, action: Action) -> Option<&mut Spanned<String>> {
         match action {
@@ -160,6 +171,7 @@ impl SkillsSection {
         }
     }
 
+    /// The bindings as a map.
     pub(crate) fn bindings(&self) -> BTreeMap<Action, String> {
         self.spanned()
             .into_iter()

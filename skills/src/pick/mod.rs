@@ -27,6 +27,12 @@
 //! arm tucked by the skill itself, gently and clear of the furniture ([`crate::carry`]): the
 //! host's own return to rest starts the joints at their speed limits, which throws a pinched
 //! object out.
+//!
+//! Under the perception observation the skill is told only the target's name: `look_pick`
+//! ([`Pick::by_sight`]) first finds it with the head camera ([`look`]), then plans on the box
+//! the camera showed as on a privileged target's, without a map.
+
+pub mod look;
 
 use crate::carry::{TUCK_SPEED_SHARE, back_off};
 use crate::common::{Attempt, accept, info, step_attempt};
@@ -42,8 +48,8 @@ use crate::reposition::{BaseMove, choose_pose};
 use crate::stance::{MAX_ROUTE, STANCE_RING, route_to_stance};
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
-    Action, GraspModel, GraspRefusal, GripperSpec, PluginError, RobotSpec, Skill, SkillCommand,
-    SkillInfo, SkillObservation, SkillRequest, SkillStatus, TargetInfo,
+    Action, GraspModel, GraspRefusal, GripperSpec, ObservationMode, PluginError, RobotSpec, Skill,
+    SkillCommand, SkillInfo, SkillObservation, SkillRequest, SkillStatus, TargetInfo,
 };
 use std::f64::consts::FRAC_PI_2;
 
@@ -158,13 +164,18 @@ impl Hand {
         }
     }
 
-    /// How far around the object a new base pose is looked for, in words.
-    fn search_extent(&self) -> String {
+    /// How far around the object a new base pose is looked for (all round it only with a
+    /// map), in words.
+    fn search_extent(&self, mapped: bool) -> String {
         match self {
             Hand::Magic => format!("from any base pose within {MAX_SHIFT} m"),
-            Hand::Fingers(_) => format!(
+            Hand::Fingers(_) if mapped => format!(
                 "from any place within {} m of it reachable in {MAX_ROUTE} m",
                 STANCE_RING.1
+            ),
+            Hand::Fingers(_) => format!(
+                "from any base pose within {FINGERS_MAX_SHIFT} m along the line to it (no map to \
+                 walk round it on)"
             ),
         }
     }
@@ -373,16 +384,27 @@ fn reachable(robot: &RobotSpec, base: [f64; 3], plan: &GraspPlan) -> bool {
         .all(|p| ik::solve(&robot.arm, world_to_base(base, *p), plan.pitch, None).is_some())
 }
 
-/// The `pick` skill.
+/// The `pick` skill, or with [`Pick::by_sight`] the `look_pick` skill.
 #[derive(Debug, Default)]
 pub struct Pick {
     state: Option<Attempt<(State, Phase)>>,
+    /// Whether the skill takes the perception observation (`look_pick`).
+    sighted: bool,
 }
 
 impl Pick {
-    /// A fresh skill.
+    /// A fresh `pick` skill, for the privileged observation.
     pub fn new() -> Self {
         Pick::default()
+    }
+
+    /// A fresh `look_pick` skill: `pick` that also takes the perception observation, finding
+    /// its target with the head camera first.
+    pub fn by_sight() -> Self {
+        Pick {
+            sighted: true,
+            ..Pick::default()
+        }
     }
 }
 
@@ -391,6 +413,8 @@ struct State {
     robot: RobotSpec,
     hand: Hand,
     target: TargetInfo,
+    /// Whether `target` is what the camera showed (its per-tick state is withheld then).
+    perceived: bool,
     grid: Option<InflatedGrid>,
     origin: Option<[f64; 2]>,
     plan: Option<GraspPlan>,
@@ -400,6 +424,8 @@ struct State {
 
 #[derive(Debug)]
 enum Phase {
+    /// Under perception: finding the target with the camera (boxed: it holds the map).
+    Look(Box<look::Look>),
     Plan,
     Base(BaseMove),
     Reach(ArmMotion),
@@ -417,23 +443,39 @@ enum Phase {
 
 impl Skill for Pick {
     fn info(&self) -> SkillInfo {
-        info("pick", vec![Action::Pick])
+        if self.sighted {
+            look::info()
+        } else {
+            info("pick", vec![Action::Pick])
+        }
     }
 
     fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
         self.state = None;
-        accept(request, Action::Pick, "pick")?;
+        accept(request, Action::Pick, &self.info().name)?;
+        let phase = match request.observation {
+            ObservationMode::Privileged => Phase::Plan,
+            ObservationMode::Perception if self.sighted => {
+                Phase::Look(Box::new(look::Look::new(request)))
+            }
+            ObservationMode::Perception => {
+                return Err(PluginError::InvalidRequest(
+                    "pick needs the privileged observation".into(),
+                ));
+            }
+        };
         let state = State {
             robot: request.robot.clone(),
             hand: Hand::of(request),
             target: request.target.clone(),
+            perceived: false,
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
             origin: None,
             plan: None,
             moves: 0,
             regrasped: false,
         };
-        self.state = Some(Attempt::new((state, Phase::Plan)));
+        self.state = Some(Attempt::new((state, phase)));
         Ok(())
     }
 
@@ -452,6 +494,7 @@ impl State {
     fn tick(&mut self, phase: &mut Phase, obs: &SkillObservation) -> SkillCommand {
         let origin = *self.origin.get_or_insert([obs.base[0], obs.base[1]]);
         run_phases(phase, |phase| match phase {
+            Phase::Look(look) => self.look(look, obs),
             Phase::Plan => self.plan(obs, origin),
             Phase::Base(mv) => drive(mv, obs, Phase::Plan),
             Phase::Reach(motion) => self.reach(motion, obs),
@@ -498,7 +541,7 @@ impl State {
             }
             None => Turn::fail(format!(
                 "{name} is out of reach: no grasp {}",
-                self.hand.search_extent()
+                self.hand.search_extent(self.grid.is_some())
             )),
         }
     }
@@ -510,7 +553,7 @@ impl State {
         obs: &SkillObservation,
         origin: [f64; 2],
     ) -> Option<Result<GraspPlan, Vec<[f64; 3]>>> {
-        let pos = obs.target.position;
+        let pos = self.target_position(obs);
         let hand = self.hand;
         let tiers = approach_tiers(&self.robot, &self.target, hand);
         for tier in &tiers {
@@ -538,13 +581,23 @@ impl State {
         None
     }
 
-    /// Reaching for the grasp point (following the object should it move); on arrival the
-    /// gripper closes.
+    /// Where the target is now: the observation's, or under perception where the camera saw it.
+    fn target_position(&self, obs: &SkillObservation) -> [f64; 3] {
+        if self.perceived {
+            self.target.position
+        } else {
+            obs.target.position
+        }
+    }
+
+    /// Reaching for the grasp point (following the object should it move, when its state is
+    /// told); on arrival the gripper closes.
     fn reach(&self, motion: &mut ArmMotion, obs: &SkillObservation) -> Turn<Phase> {
         let name = &self.target.name;
         // Track the object (it should not move, but if it does, follow it).
         let follow = self.plan.as_ref().is_some_and(|plan| {
-            plan.approach == Approach::TopDown
+            !self.perceived
+                && plan.approach == Approach::TopDown
                 && dist2(xy(obs.target.position), xy(plan.grasp)) < 0.05
         });
         if motion.remaining() == 1 && follow {
@@ -692,9 +745,16 @@ impl State {
                 ..arm(q)
             }),
             MotionStep::Unreachable | MotionStep::Stalled => {
-                // Lifted as far as the arm goes: done if it is off its support.
-                let rest = self.target.position[2];
-                if obs.target.position[2] >= rest + 0.06 {
+                // Lifted as far as the arm goes: done if it is off its support (the held
+                // object rises with the grasp point).
+                let risen = if self.perceived {
+                    self.plan
+                        .as_ref()
+                        .map_or(0.0, |p| obs.grasp_point[2] - p.grasp[2])
+                } else {
+                    obs.target.position[2] - self.target.position[2]
+                };
+                if risen >= 0.06 {
                     if self.hand.tucks() {
                         return Turn::Enter(Phase::Carry { backed: false });
                     }
