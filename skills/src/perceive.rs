@@ -154,10 +154,13 @@ fn object_colour(frame: &CameraFrame, bbox: [u32; 4]) -> Option<[f64; 2]> {
         .or_else(|| ranked.first().map(|(bin, _)| bin_centre(*bin)))
 }
 
-/// The value at share `q` of sorted `values`.
+/// The value at share `q` of sorted `values` (0 for none: every caller has some).
 fn quantile(values: &[f64], q: f64) -> f64 {
-    let k = ((values.len() - 1) as f64 * q).round() as usize;
-    values[k.min(values.len() - 1)]
+    let Some(last) = values.len().checked_sub(1) else {
+        return 0.0;
+    };
+    let k = (last as f64 * q).round() as usize;
+    values[k.min(last)]
 }
 
 fn sorted(mut values: Vec<f64>) -> Vec<f64> {
@@ -181,7 +184,10 @@ pub fn estimate(
     }
     let colour = object_colour(frame, detection.bbox)?;
     let point = |x: u32, y: u32| {
-        let d = frame.depth_at(x, y).filter(|d| *d > 0.0)?;
+        // Depth within the camera's range only: 0 is nothing seen, and a frame is data.
+        let d = frame
+            .depth_at(x, y)
+            .filter(|d| *d > 0.0 && f64::from(*d) <= camera.max_depth)?;
         let local = camera.base_point(f64::from(x) + 0.5, f64::from(y) + 0.5, f64::from(d));
         Some(base_to_world(pose, local))
     };
@@ -557,6 +563,30 @@ mod tests {
             score: 1.0,
         };
         assert_eq!(estimate(&backwards, &frame, &camera(), [0.0; 3]), None);
+    }
+
+    #[test]
+    fn hostile_frames_give_no_estimate() {
+        let (frame, detection) = render(&can_on_a_table());
+        let camera = camera();
+        for bad in [f32::NAN, f32::INFINITY, 1e30, -1.0] {
+            let mut broken = frame.clone();
+            broken.depth = RawBytes(bad.to_le_bytes().repeat(broken.depth.0.len() / 4));
+            assert_eq!(
+                estimate(&detection, &broken, &camera, [0.0; 3]),
+                None,
+                "{bad}"
+            );
+        }
+        let mut short = frame.clone();
+        short.rgb.0.truncate(10);
+        assert_eq!(estimate(&detection, &short, &camera, [0.0; 3]), None);
+        let outside = Detection {
+            bbox: [10, 10, 5000, 5000],
+            score: 1.0,
+        };
+        assert_eq!(estimate(&outside, &frame, &camera, [0.0; 3]), None);
+        assert_eq!(Estimates::default().combined(0), None);
     }
 
     #[test]

@@ -32,7 +32,8 @@ pub const CAMERA: CameraRequest = CameraRequest {
 };
 /// Frames whose estimates must agree before the grasp is planned on them.
 pub const AGREEING: usize = 4;
-/// Frames without a usable box after which the base turns to look for the target.
+/// Frames without a whole box after which the base moves to look for the target (backing away
+/// first, then turning).
 pub const LOOK_AROUND_AFTER: u32 = 5;
 /// Frames the look may take in all (12 s at 10 frames a second).
 pub const MAX_FRAMES: u32 = 120;
