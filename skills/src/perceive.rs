@@ -120,6 +120,14 @@ fn matches(c: [f64; 2], colour: [f64; 2]) -> bool {
     (c[0] - colour[0]).abs() <= CHROMA_TOLERANCE && (c[1] - colour[1]).abs() <= CHROMA_TOLERANCE
 }
 
+/// Whether pixel `(x, y)` of `frame` has the chromaticity `colour`.
+fn shows(frame: &CameraFrame, (x, y): (u32, u32), colour: [f64; 2]) -> bool {
+    frame
+        .rgb_at(x, y)
+        .and_then(chroma)
+        .is_some_and(|c| matches(c, colour))
+}
+
 /// The object's colour in the box `[x0, y0, x1, y1]`: the most common chromaticity of its middle
 /// half that also shows on each of its four edges, or the most common one when none does.
 fn object_colour(frame: &CameraFrame, bbox: [u32; 4]) -> Option<[f64; 2]> {
@@ -135,17 +143,11 @@ fn object_colour(frame: &CameraFrame, bbox: [u32; 4]) -> Option<[f64; 2]> {
     }
     let mut ranked: Vec<((u32, u32), u32)> = counts.into_iter().collect();
     ranked.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-    let has = |colour: [f64; 2], (x, y): (u32, u32)| {
-        frame
-            .rgb_at(x, y)
-            .and_then(chroma)
-            .is_some_and(|c| matches(c, colour))
-    };
     let touches_every_edge = |colour: [f64; 2]| {
-        (x0..=x1).any(|x| has(colour, (x, y0)))
-            && (x0..=x1).any(|x| has(colour, (x, y1)))
-            && (y0..=y1).any(|y| has(colour, (x0, y)))
-            && (y0..=y1).any(|y| has(colour, (x1, y)))
+        (x0..=x1).any(|x| shows(frame, (x, y0), colour))
+            && (x0..=x1).any(|x| shows(frame, (x, y1), colour))
+            && (y0..=y1).any(|y| shows(frame, (x0, y), colour))
+            && (y0..=y1).any(|y| shows(frame, (x1, y), colour))
     };
     ranked
         .iter()
@@ -179,7 +181,8 @@ pub fn estimate(
 ) -> Option<ObjectEstimate> {
     let [x0, y0, x1, y1] = detection.bbox;
     let inside = x0 > 0 && y0 > 0 && x0 <= x1 && y0 <= y1;
-    if !inside || x1 + 1 >= frame.width || y1 + 1 >= frame.height || !frame.is_well_formed() {
+    let clear_of_edges = x1.saturating_add(1) < frame.width && y1.saturating_add(1) < frame.height;
+    if !inside || !clear_of_edges || !frame.is_well_formed() {
         return None;
     }
     let colour = object_colour(frame, detection.bbox)?;
@@ -194,11 +197,7 @@ pub fn estimate(
     let mut object = Vec::new();
     for y in y0..=y1 {
         for x in x0..=x1 {
-            let own = frame
-                .rgb_at(x, y)
-                .and_then(chroma)
-                .is_some_and(|c| matches(c, colour));
-            if let Some(p) = point(x, y).filter(|_| own) {
+            if let Some(p) = point(x, y).filter(|_| shows(frame, (x, y), colour)) {
                 object.push(p);
             }
         }
@@ -211,12 +210,7 @@ pub fn estimate(
     // A surface seen above the footprint: anything not the object's, over the box's columns.
     let ceiling = (0..=y1)
         .flat_map(|y| (x0..=x1).map(move |x| (x, y)))
-        .filter(|&(x, y)| {
-            !frame
-                .rgb_at(x, y)
-                .and_then(chroma)
-                .is_some_and(|c| matches(c, colour))
-        })
+        .filter(|&pixel| !shows(frame, pixel, colour))
         .filter_map(|(x, y)| point(x, y))
         .filter(|p| p[2] > estimate.position[2] + estimate.half_extents[2] + CEILING_MARGIN)
         .filter(|p| over_footprint(&estimate, *p))
@@ -581,11 +575,10 @@ mod tests {
         let mut short = frame.clone();
         short.rgb.0.truncate(10);
         assert_eq!(estimate(&detection, &short, &camera, [0.0; 3]), None);
-        let outside = Detection {
-            bbox: [10, 10, 5000, 5000],
-            score: 1.0,
-        };
-        assert_eq!(estimate(&outside, &frame, &camera, [0.0; 3]), None);
+        for bbox in [[10, 10, 5000, 5000], [10, 10, u32::MAX, u32::MAX]] {
+            let outside = Detection { bbox, score: 1.0 };
+            assert_eq!(estimate(&outside, &frame, &camera, [0.0; 3]), None);
+        }
         assert_eq!(Estimates::default().combined(0), None);
     }
 

@@ -143,10 +143,10 @@ impl Look {
     /// the way to turn).
     fn cut(&mut self, detection: &Detection, camera: &CameraModel) {
         let [x0, _, x1, y1] = detection.bbox;
-        self.cut_below = y1 + 1 >= camera.height;
+        self.cut_below = y1.saturating_add(1) >= camera.height;
         if x0 == 0 {
             self.side = 1.0;
-        } else if x1 + 1 >= camera.width {
+        } else if x1.saturating_add(1) >= camera.width {
             self.side = -1.0;
         }
     }
