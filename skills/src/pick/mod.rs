@@ -30,7 +30,8 @@
 //!
 //! Under the perception observation the skill is told only the target's name: `look_pick`
 //! ([`Pick::by_sight`]) first finds it with the head camera ([`look`]), then plans on the box
-//! the camera showed as on a privileged target's, without a map.
+//! the camera showed as on a privileged target's, on the map the look built from the lidar and
+//! the depth images.
 
 pub mod look;
 
