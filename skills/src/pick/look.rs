@@ -114,13 +114,12 @@ impl Look {
         };
         self.frames += 1;
         let camera = *camera;
-        if frame.is_well_formed() && frame.width == camera.width && frame.height == camera.height {
+        // A frame of another size than the granted camera's is not used at all.
+        let granted = frame.width == camera.width && frame.height == camera.height;
+        if granted && frame.is_well_formed() {
             map.add_depth(frame, &camera, obs.base, self.overhead);
         }
-        let detection = obs
-            .detection
-            .as_ref()
-            .filter(|_| frame.width == camera.width && frame.height == camera.height);
+        let detection = obs.detection.as_ref().filter(|_| granted);
         let usable = detection.and_then(|d| estimate(d, frame, &camera, obs.base));
         if let (Some(d), None) = (detection, usable) {
             self.cut(d, &camera);
