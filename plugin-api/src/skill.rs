@@ -242,8 +242,8 @@ pub enum GraspModel {
     Magic,
     /// Two fingers ([`GripperSpec`](crate::kinematics::GripperSpec)) on prismatic joints close
     /// with a bounded force: an object is held only while both touch it, by friction, and slips
-    /// or drops when the grasp is poor or the motion too fast. Objects only: handles keep the
-    /// magic grasp's spring.
+    /// or drops when the grasp is poor or the motion too fast. Handles the same way: each is a
+    /// bar the pads must close round, held by their friction.
     Physical,
 }
 

@@ -11,20 +11,29 @@
 //! door swing. The skill stops when the joint is past the open threshold plus a margin (Open)
 //! or below the closed threshold minus a margin (Close), opens the gripper and pulls the hand
 //! back. A lost handle is re-grasped once; no progress for 3 s fails.
+//!
+//! With the physical grasp the handle is a bar the open fingers must straddle and close round;
+//! they hold it by friction alone. So the hand comes in along its own heading (sideways, a pad
+//! would push the bar ahead of it), pointing into the front within [`MAX_FINGERS_SKEW`], from a
+//! stance found all round within [`FINGERS_MAX_SHIFT`]; the skill waits for the fingers to
+//! close, and then drives the grasp point itself, [`FINGERS_LEAD`] along the joint's path a
+//! tick, wherever the bar sits between the pads, taking the arm's tracking error off each goal
+//! (`FingerDrive`). A pull the pads' friction does not give slips the bar out of them.
 
 use crate::approach::{front_normal, swing_radius};
 use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
 use crate::follow::min_range_in_sector;
 use crate::geom::{self, bearing, dist2, dist3, integrate_unicycle, normalize3, rotate_about, xy};
 use crate::grid::InflatedGrid;
-use crate::ik;
+use crate::ik::{self, Joints};
 use crate::motion::{ArmMotion, MotionStep, Waypoint};
 use crate::phase::{
     Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
     open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
 };
-use crate::reposition::{BaseMove, choose_pose};
-use homie_plugin_api::kinematics::world_to_base;
+use crate::pick::{FINGERS_MAX_SHIFT, Hand};
+use crate::reposition::{BaseMove, choose_pose, choose_pose_around};
+use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
     Action, ArmCommand, CONTROL_HZ, JointInfo, JointKind, PluginError, RobotSpec, Skill,
     SkillCommand, SkillInfo, SkillObservation, SkillRequest, TargetInfo,
@@ -36,6 +45,13 @@ pub const PRE_GRASP: f64 = 0.10;
 /// a door or drawer, m: the host's spring pulls the handle towards the grasp point, so the lead
 /// sets the speed, and it stays well inside the grasp radius.
 pub const LEAD: f64 = 0.035;
+/// How far the fingers' goal moves along the joint's path each tick, m: the handle follows the
+/// hand within millimetres, so this sets the speed (about 0.1 m/s), and with it the pull a
+/// drawer's slide asks (about 17 N on the host, under half what the pads' friction gives).
+pub const FINGERS_LEAD: f64 = 0.0035;
+/// Largest angle between the hand's heading and the way into the front at which open fingers
+/// come onto a handle, rad (from further round the hand would reach out of the front).
+pub const MAX_FINGERS_SKEW: f64 = 1.4;
 /// Ticks without joint progress before failing (3 s).
 const NO_PROGRESS_TICKS: u32 = 90;
 /// Pitches tried for the handle, horizontal first.
@@ -79,6 +95,10 @@ struct State {
     robot: RobotSpec,
     target: TargetInfo,
     joint: JointInfo,
+    /// The gripper: the magic grasp's spring, or fingers that hold the handle by friction.
+    hand: Hand,
+    /// Where fingers holding the handle are driven (from the first tick they move it).
+    drive: Option<FingerDrive>,
     opening: bool,
     /// Joint position to reach.
     goal: f64,
@@ -145,6 +165,8 @@ impl Skill for OpenClose {
         let state = State {
             robot: request.robot.clone(),
             target: request.target.clone(),
+            hand: Hand::of(request),
+            drive: None,
             opening,
             goal,
             grid: InflatedGrid::new(&request.map, request.robot.base_radius).ok(),
@@ -191,17 +213,18 @@ pub fn goal_position(joint: &JointInfo, opening: bool) -> f64 {
     }
 }
 
-/// The handle target [`LEAD`] along the joint's path from the current handle position `handle`
+/// The handle target `lead` m along the joint's path from the current handle position `handle`
 /// at joint position `position`, towards `goal` (and a little past it, never past a limit).
 pub fn next_handle_target(
     joint: &JointInfo,
     handle: [f64; 3],
     position: f64,
     goal: f64,
+    lead: f64,
 ) -> [f64; 3] {
     let step = match joint.kind {
-        JointKind::Revolute => LEAD / crate::approach::swing_radius(joint, handle).max(0.2),
-        JointKind::Prismatic => LEAD,
+        JointKind::Revolute => lead / crate::approach::swing_radius(joint, handle).max(0.2),
+        JointKind::Prismatic => lead,
     };
     let want = goal - position;
     // Aim a little past the goal so the spring-pulled handle gets there.
@@ -217,7 +240,53 @@ pub fn next_handle_target(
     }
 }
 
+/// Where fingers holding a handle are driven. The goal is where the grasp point is to be,
+/// moved each tick as the handle is to move (a handle that lags behind, held back by more than
+/// the pads' friction gives, slips out of them); the arm's tracking error, the grasp point
+/// observed against the one the joints last commanded would give, is taken off each goal, so
+/// it does not add up tick by tick.
+#[derive(Debug, Clone, Copy)]
+struct FingerDrive {
+    /// The grasp point's goal, world frame.
+    point: [f64; 3],
+    /// The joints last commanded.
+    commanded: Option<Joints>,
+}
+
+impl FingerDrive {
+    /// The drive from where the grasp point is now.
+    fn new(obs: &SkillObservation) -> FingerDrive {
+        FingerDrive {
+            point: obs.grasp_point,
+            commanded: None,
+        }
+    }
+
+    /// The goal moved on as the handle is to move from `handle` to `target`.
+    fn advanced(&mut self, handle: [f64; 3], target: [f64; 3]) -> [f64; 3] {
+        self.point = std::array::from_fn(|k| self.point[k] + target[k] - handle[k]);
+        self.point
+    }
+
+    /// The arm's tracking error now, base frame.
+    fn tracking_error(&self, arm: &homie_plugin_api::ArmSpec, obs: &SkillObservation) -> [f64; 3] {
+        let Some(q) = self.commanded else {
+            return [0.0; 3];
+        };
+        let seen = world_to_base(obs.base, obs.grasp_point);
+        let meant = arm.forward(&q);
+        std::array::from_fn(|k| seen[k] - meant[k])
+    }
+}
+
 impl State {
+    /// Notes the joints commanded to the fingers' drive.
+    fn commanded(&mut self, q: Joints) {
+        if let Some(drive) = &mut self.drive {
+            drive.commanded = Some(q);
+        }
+    }
+
     fn done(&self, position: f64) -> bool {
         if self.opening {
             position >= self.goal - 1e-6
@@ -235,17 +304,57 @@ impl State {
         let n = front_normal(&self.joint, handle)?;
         let off = if exact { 0.0 } else { 0.01 };
         let grasp = [handle[0] + n[0] * off, handle[1] + n[1] * off, handle[2]];
+        let arm = &self.robot.arm;
+        // The magic grasp comes in along the front's normal. Open fingers come in along the
+        // hand's heading, so that they straddle the bar (coming in sideways, a pad would push
+        // it ahead), with the hand pointing into the front, not out of it.
+        let way = match self.hand {
+            Hand::Magic => n,
+            Hand::Fingers(_) => {
+                let shoulder = base_to_world(base, arm.shoulder);
+                let heading = [grasp[0] - shoulder[0], grasp[1] - shoulder[1]];
+                let length = heading[0].hypot(heading[1]);
+                let skew = -(heading[0] * n[0] + heading[1] * n[1]) / length;
+                if !skew.is_finite() || skew < MAX_FINGERS_SKEW.cos() {
+                    return None;
+                }
+                [-heading[0] / length, -heading[1] / length]
+            }
+        };
         let pre = [
-            handle[0] + n[0] * PRE_GRASP,
-            handle[1] + n[1] * PRE_GRASP,
+            handle[0] + way[0] * PRE_GRASP,
+            handle[1] + way[1] * PRE_GRASP,
             handle[2],
         ];
-        let arm = &self.robot.arm;
         PITCHES.iter().find_map(|&pitch| {
             let ok = ik::solve(arm, world_to_base(base, pre), pitch, None).is_some()
                 && ik::solve(arm, world_to_base(base, grasp), pitch, None).is_some();
             ok.then_some((pitch, pre, grasp))
         })
+    }
+
+    /// The grasp point's goal in the frame of the base at `base`, to move the handle from
+    /// `handle` to `target` (`None`: to hold it where it is). For the magic grasp that is the
+    /// target (or the handle): its spring pulls the handle onto the grasp point. Fingers hold the
+    /// handle wherever it sits between them, so their goal moves on as the handle is to move
+    /// (`FingerDrive`).
+    fn arm_goal(
+        &mut self,
+        obs: &SkillObservation,
+        handle: [f64; 3],
+        target: Option<[f64; 3]>,
+        base: [f64; 3],
+    ) -> [f64; 3] {
+        match self.hand {
+            Hand::Magic => world_to_base(base, target.unwrap_or(handle)),
+            Hand::Fingers(_) => {
+                let drive = self.drive.get_or_insert_with(|| FingerDrive::new(obs));
+                let point = target.map_or(drive.point, |t| drive.advanced(handle, t));
+                let error = drive.tracking_error(&self.robot.arm, obs);
+                let local = world_to_base(base, point);
+                std::array::from_fn(|k| local[k] - error[k])
+            }
+        }
     }
 
     /// The joint's position now.
@@ -299,18 +408,26 @@ impl State {
         if self.moves >= MAX_MOVES {
             return Turn::fail(format!("the handle of {name} is out of reach"));
         }
-        let pose = choose_pose(
-            self.grid.as_ref(),
-            obs.base,
-            origin,
-            xy(handle),
-            0.6,
-            move_clearance(&self.robot),
-            |b| self.handle_plan(b, handle, exact).is_some(),
-        );
+        let (grid, clearance) = (self.grid.as_ref(), move_clearance(&self.robot));
+        let feasible = |b: [f64; 3]| self.handle_plan(b, handle, exact).is_some();
+        // Fingers also need the hand to point into the front, which a move along the line to
+        // the handle does not change: they look all round, and further.
+        let (pose, shift) = match self.hand {
+            Hand::Magic => {
+                let pose =
+                    choose_pose(grid, obs.base, origin, xy(handle), 0.6, clearance, feasible);
+                (pose, 0.6)
+            }
+            Hand::Fingers(_) => {
+                let shift = FINGERS_MAX_SHIFT;
+                let (base, poi) = (obs.base, xy(handle));
+                let pose = choose_pose_around(grid, base, origin, poi, shift, clearance, feasible);
+                (pose, shift)
+            }
+        };
         let Some(pose) = pose else {
             return Turn::fail(format!(
-                "the handle of {name} is out of reach from any base pose within 0.6 m"
+                "the handle of {name} is out of reach from any base pose within {shift} m"
             ));
         };
         self.moves += 1;
@@ -337,7 +454,9 @@ impl State {
     fn grasp(&mut self, ticks: &mut u32, obs: &SkillObservation) -> Turn<Phase> {
         let name = &self.target.name;
         *ticks += 1;
-        if obs.gripper.handle == Some(self.target.id) {
+        let closed = matches!(self.hand, Hand::Magic) || *ticks >= self.hand.close_ticks();
+        if obs.gripper.handle == Some(self.target.id) && closed {
+            self.drive = None;
             self.best = self.position(obs);
             self.best_tick = obs.tick;
             self.stuck_ticks = 0;
@@ -348,7 +467,7 @@ impl State {
                 "the gripper closed on an object next to the handle of {name}"
             )));
         }
-        if *ticks < 8 {
+        if *ticks < self.hand.close_ticks() {
             return Turn::Reply(SkillCommand::idle());
         }
         if self.regrasps >= 1 {
@@ -414,7 +533,9 @@ impl State {
         };
         s.last = position;
         let hold = s.hold;
-        let settled = s.still >= 6 && dist3(handle, obs.grasp_point) < 0.015;
+        // Fingers hold the handle where it sits between them; the spring pulls it home.
+        let home = matches!(self.hand, Hand::Fingers(_)) || dist3(handle, obs.grasp_point) < 0.015;
+        let settled = s.still >= 6 && home;
         let slipped = if self.opening {
             position < self.goal - 0.05
         } else {
@@ -426,11 +547,15 @@ impl State {
         if settled || s.ticks > 60 {
             return Turn::Switch(Phase::Release { ticks: 0 }, open_gripper());
         }
-        let local = world_to_base(obs.base, hold);
+        let local = match self.hand {
+            Hand::Magic => world_to_base(obs.base, hold),
+            Hand::Fingers(_) => self.arm_goal(obs, hold, None, obs.base),
+        };
         let dt = 1.0 / CONTROL_HZ as f64;
         match ik::solve_tracking(&self.robot.arm, local, self.pitch, &obs.arm, dt, 3.0) {
             Some((q, p)) => {
                 self.pitch = p;
+                self.commanded(q);
                 Turn::Reply(arm(q))
             }
             None => Turn::Reply(SkillCommand::idle()),
@@ -465,17 +590,28 @@ impl State {
         handle: [f64; 3],
         position: f64,
     ) -> SkillCommand {
-        let target = next_handle_target(&self.joint, handle, position, self.goal);
+        let lead = match self.hand {
+            Hand::Magic => LEAD,
+            Hand::Fingers(_) => FINGERS_LEAD,
+        };
+        let target = next_handle_target(&self.joint, handle, position, self.goal, lead);
         let base_cmd = self.base_command(obs, handle, target);
         let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
-        let arm_spec = &self.robot.arm;
         let dt = 1.0 / CONTROL_HZ as f64;
-        let solve = |p: [f64; 3]| {
-            let local = world_to_base(predicted, p);
-            ik::solve_tracking(arm_spec, local, self.pitch, &obs.arm, dt, 3.0)
-        };
+        let before = self.drive;
+        let ahead = self.arm_goal(obs, handle, Some(target), predicted);
+        let (arm_spec, pitch) = (self.robot.arm.clone(), self.pitch);
+        let solve =
+            |local: [f64; 3]| ik::solve_tracking(&arm_spec, local, pitch, &obs.arm, dt, 3.0);
         // Follow the path; if the next point is not trackable, at least hold the handle.
-        let q = solve(target).or_else(|| solve(handle));
+        let mut q = solve(ahead);
+        if q.is_none() {
+            self.drive = before;
+            q = solve(self.arm_goal(obs, handle, None, predicted));
+        }
+        if let Some((q, _)) = q {
+            self.commanded(q);
+        }
         match q {
             Some((q, p)) => {
                 self.stuck_ticks = 0;

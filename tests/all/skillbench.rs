@@ -286,6 +286,19 @@ fn a_straight_pull_scores_clearly_below_the_built_in_open() {
 }
 
 #[test]
+fn with_fingers_on_the_handle_too_a_straight_pull_scores_clearly_below_the_built_in_open() {
+    let action = homie_plugin_api::Action::Open;
+    let profile = Some(homie::world::Profile::Realistic);
+    reference_scores_clearly_below(
+        action,
+        "straight-pull",
+        "straight_pull_skill.py",
+        100,
+        profile,
+    );
+}
+
+#[test]
 fn under_perception_a_centroid_pick_scores_clearly_below_look_pick() {
     let action = homie_plugin_api::Action::Pick;
     let reference = Reference {

@@ -99,6 +99,9 @@ pub(super) fn build(
     let robot = RobotState::spawn(&mut physics, spec, start);
     let fingers = (settings.grasp == GraspModel::Physical)
         .then(|| Fingers::spawn(&mut physics, robot.spec.gripper, robot.hand_pose()));
+    if fingers.is_some() {
+        super::handles::add_bars(&mut physics, &mut entities);
+    }
     let static_grid = grid::static_grid(&scene, robot.spec.base_height + grid::HEIGHT_MARGIN);
     let mut world = World {
         scene,
@@ -238,6 +241,7 @@ fn add_furniture(
         Link {
             body: link_body,
             def: def.clone(),
+            bar: None,
         }
     });
     let closed_link_parts = furniture.joint.iter().flat_map(|j| j.parts.iter().copied());

@@ -67,12 +67,16 @@ impl World {
             .get(self.robot.base_body)
             .map_or(&[][..], |b| b.colliders());
         let pads = self.fingers.as_ref().map_or(&[][..], |f| &f.pads[..]);
+        let bar = self.robot.handle.and_then(|id| self.bar(id));
         let step: f64 = base
             .iter()
             .chain(pads)
             .flat_map(|&c| touching(physics, c))
             .filter(|(other, _)| {
-                !held.contains(other) && !exempt.contains(other) && !pads.contains(other)
+                !held.contains(other)
+                    && !exempt.contains(other)
+                    && !pads.contains(other)
+                    && Some(*other) != bar
             })
             .map(|(_, impulse)| f64::from(impulse))
             .sum();

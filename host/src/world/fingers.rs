@@ -6,6 +6,7 @@
 
 use super::grip::Grip;
 use super::groups::{FINGER_GROUPS, NO_ENTITY};
+use super::handles::HandleGrip;
 use super::{EntityId, World};
 use homie_plugin_api::GripperSpec;
 use rapier3d::prelude::*;
@@ -43,6 +44,8 @@ pub(crate) struct Fingers {
     pub(crate) held: Option<EntityId>,
     /// Where the held object sticks in the hand ([`super::grip`]).
     pub(super) grip: Option<Grip>,
+    /// The handle the pads hold ([`super::handles`]).
+    pub(super) handle: Option<HandleGrip>,
 }
 
 /// The pad centre's offset when the fingers are fully open and fully closed, m.
@@ -105,6 +108,7 @@ impl Fingers {
             closing: false,
             held: None,
             grip: None,
+            handle: None,
         }
     }
 
@@ -121,6 +125,11 @@ impl Fingers {
     /// The largest gap between the pads, m.
     pub(crate) fn max_opening(&self) -> f64 {
         self.spec.max_opening
+    }
+
+    /// Whether the fingers are closing (or closed).
+    pub(crate) fn closing(&self) -> bool {
+        self.closing
     }
 
     /// Starts closing (`true`) or opening the fingers.
@@ -197,30 +206,39 @@ impl Fingers {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::super::tests::apartment;
     use super::super::{EntityId, World, WorldSettings};
     use homie_plugin_api::kinematics::world_to_base;
     use homie_plugin_api::{ArmCommand, GraspModel, GripperCommand, RobotSpec, SkillCommand};
 
-    /// Standing south of the kitchen counter's apple, facing it, with the physical grasp.
-    fn at_the_counter() -> (World, EntityId) {
+    /// The apartment with the robot at `start` under `grasp`, and the entity named `name`.
+    pub(in crate::world) fn standing(
+        start: [f64; 3],
+        grasp: GraspModel,
+        name: &str,
+    ) -> (World, EntityId) {
         let settings = WorldSettings {
-            grasp: GraspModel::Physical,
+            grasp,
             ..WorldSettings::default()
         };
-        let start = [1.1, 1.2, -std::f64::consts::FRAC_PI_2];
         let world = World::with_settings(apartment(), RobotSpec::default(), start, settings, 1);
-        let apple = world
+        let id = world
             .entities()
             .iter()
-            .find(|e| e.name == "apple")
-            .expect("the apartment has an apple")
+            .find(|e| e.name == name)
+            .expect("the apartment has it")
             .id;
-        (world, apple)
+        (world, id)
     }
 
-    fn command(arm: ArmCommand, gripper: GripperCommand) -> SkillCommand {
+    /// Standing south of the kitchen counter's apple, facing it, with the physical grasp.
+    fn at_the_counter() -> (World, EntityId) {
+        let start = [1.1, 1.2, -std::f64::consts::FRAC_PI_2];
+        standing(start, GraspModel::Physical, "apple")
+    }
+
+    pub(in crate::world) fn command(arm: ArmCommand, gripper: GripperCommand) -> SkillCommand {
         SkillCommand {
             arm,
             gripper,
@@ -229,7 +247,7 @@ mod tests {
     }
 
     /// Moves the arm in joint space to put the grasp point at `goal`, the hand horizontal.
-    fn swing_to(world: &mut World, goal: [f64; 3]) {
+    pub(in crate::world) fn swing_to(world: &mut World, goal: [f64; 3]) {
         let arm = world.robot().spec.arm.clone();
         let local = world_to_base(world.robot().pose, goal);
         let q = homie_skills::ik::solve(&arm, local, 0.0, None).expect("reachable");
@@ -239,7 +257,7 @@ mod tests {
     }
 
     /// Moves the grasp point in a straight line to `goal` over `ticks`, the hand horizontal.
-    fn move_to(world: &mut World, goal: [f64; 3], ticks: u32) {
+    pub(in crate::world) fn move_to(world: &mut World, goal: [f64; 3], ticks: u32) {
         let arm = world.robot().spec.arm.clone();
         let start = world.robot().grasp_point();
         let mut q = world.robot().arm;
@@ -252,7 +270,7 @@ mod tests {
         }
     }
 
-    fn wait(world: &mut World, gripper: GripperCommand, ticks: u32) {
+    pub(in crate::world) fn wait(world: &mut World, gripper: GripperCommand, ticks: u32) {
         world.control_step(&command(ArmCommand::Hold, gripper));
         for _ in 1..ticks {
             world.control_step(&SkillCommand::idle());

@@ -16,6 +16,8 @@ pub const ROBOT: Group = Group::GROUP_5;
 pub const HELD: Group = Group::GROUP_6;
 /// The finger pads of the physical grasp.
 pub const FINGER: Group = Group::GROUP_7;
+/// The handle bars of doors and drawers under the physical grasp.
+pub const HANDLE: Group = Group::GROUP_8;
 
 const fn groups(memberships: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(memberships, filter, InteractionTestMode::And)
@@ -37,9 +39,11 @@ pub const HELD_GROUPS: InteractionGroups = groups(
     HELD,
     STATIC.union(FLOOR).union(LINK).union(OBJECT).union(FINGER),
 );
-/// Finger pads touch objects only (held or not): they pass through furniture, so a grasp never
-/// jams against the scene.
-pub const FINGER_GROUPS: InteractionGroups = groups(FINGER, OBJECT.union(HELD));
+/// Finger pads touch objects (held or not) and handle bars only: they pass through furniture,
+/// so a grasp never jams against the scene.
+pub const FINGER_GROUPS: InteractionGroups = groups(FINGER, OBJECT.union(HELD).union(HANDLE));
+/// Handle bars touch the finger pads only.
+pub const HANDLE_GROUPS: InteractionGroups = groups(HANDLE, FINGER);
 
 /// What the base's sliding controller treats as obstacles.
 pub const BASE_OBSTACLES: InteractionGroups = groups(ROBOT, STATIC.union(LINK).union(OBJECT));

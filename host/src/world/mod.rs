@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod grid;
 mod grip;
 pub mod groups;
+mod handles;
 mod initial;
 mod noise;
 mod query;
@@ -68,6 +69,8 @@ pub struct Entity {
 struct Link {
     body: RigidBodyHandle,
     def: JointDef,
+    /// The handle bar the finger pads close round (the physical grasp only).
+    bar: Option<ColliderHandle>,
 }
 
 /// The physical world of one trial.

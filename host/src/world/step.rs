@@ -71,13 +71,15 @@ impl World {
         }
         self.pull_handle();
         let started = Instant::now();
-        self.physics.step();
+        self.physics
+            .step_with_events(&super::handles::BarHooks, &());
         self.stats.physics_nanos += started.elapsed().as_nanos() as u64;
         self.stats.physics_steps += 1;
         self.hold_by_static_friction(dt as f32);
         self.measure_contacts(dt);
         self.enforce_grasp_limits();
         self.update_pinch();
+        self.update_handle_pinch();
     }
 
     /// The physical grasp: the object both pads touch while the fingers close is held (and,
@@ -156,8 +158,12 @@ impl World {
         }
     }
 
-    /// The handle grasp: a spring-damper pulling the handle towards the grasp point.
+    /// The handle grasp: a spring-damper pulling the handle towards the grasp point (the magic
+    /// grasp), or the pads' friction ([`super::handles`]).
     fn pull_handle(&mut self) {
+        if self.fingers.is_some() {
+            return self.pull_handle_by_friction();
+        }
         let Some(id) = self.robot.handle else { return };
         let Some(handle) = self.handle_world(id) else {
             return;
@@ -199,9 +205,9 @@ impl World {
         }
     }
 
-    /// Closes the gripper: grasps the nearest graspable object within the grasp radius (magic
-    /// grasp) or lets the fingers close on it (physical grasp), else the nearest handle within
-    /// it, else closes on nothing.
+    /// Closes the gripper: grasps the nearest graspable object within the grasp radius, else the
+    /// nearest handle within it, else closes on nothing (the magic grasp); or lets the fingers
+    /// close, holding what they pinch (the physical grasp).
     fn close_gripper(&mut self) {
         if self.robot.gripper_closed {
             return;
@@ -216,7 +222,7 @@ impl World {
         } else if let Some(id) = object {
             self.attach(id);
         }
-        if object.is_none() {
+        if object.is_none() && self.fingers.is_none() {
             self.grasp_handle(grasp, radius);
         }
         if object.is_none() && self.robot.handle.is_none() {
@@ -305,7 +311,7 @@ impl World {
     }
 
     /// The body of an entity's door or drawer.
-    fn link_body(&self, id: EntityId) -> Option<RigidBodyHandle> {
+    pub(super) fn link_body(&self, id: EntityId) -> Option<RigidBodyHandle> {
         self.entity(id).link.as_ref().map(|l| l.body)
     }
 
@@ -324,7 +330,7 @@ impl World {
     /// Whether a segment of the arm chain (shoulder, elbow, wrist, grasp point) passes through a
     /// door or drawer other than `except`. The arm is not simulated as colliders, so this is
     /// checked when it grasps.
-    fn arm_blocked_by_link(&self, except: Option<RigidBodyHandle>) -> bool {
+    pub(super) fn arm_blocked_by_link(&self, except: Option<RigidBodyHandle>) -> bool {
         self.link_blocking_arm(except).is_some()
     }
 
@@ -433,7 +439,10 @@ impl World {
         }
     }
 
-    fn release_handle(&mut self) {
+    pub(super) fn release_handle(&mut self) {
+        if let Some(fingers) = &mut self.fingers {
+            fingers.handle = None;
+        }
         if let Some(id) = self.robot.handle.take()
             && let Some(body) = self.link_body(id)
             && let Some(body) = self.physics.bodies.get_mut(body)

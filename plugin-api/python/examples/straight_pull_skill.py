@@ -24,9 +24,18 @@ from reference_skill import JointWatch  # noqa: E402
 
 SPEED = 0.15  # m/s of the grasp point along the line
 MARGIN = {"prismatic": 0.03, "revolute": 0.08}  # m or rad past the threshold before letting go
-CLOSE_TICKS = 10  # ticks the gripper gets to close on the handle
+CLOSE_TICKS = 10  # ticks the gripper gets to close on the handle (the magic grasp)
 RELEASE_TICKS = 5  # ticks the gripper gets to open at the end
 DT = 1.0 / 30.0
+
+
+def close_ticks(request):
+    """Ticks the gripper gets to close on the handle: ``CLOSE_TICKS``, or with the physical
+    grasp as long as the fingers take to close from wide open, and a little more."""
+    if request.get("grasp") != "physical":
+        return CLOSE_TICKS
+    gripper = request["robot"].get("gripper") or {"max_opening": 0.16, "speed": 0.2}
+    return math.ceil(gripper["max_opening"] / 2.0 / gripper["speed"] / DT) + 6
 
 
 def travel(joint, goal):
@@ -60,6 +69,7 @@ class StraightPull:
         self.distance = 2.0 * travel(joint, self.goal_position)
         self.arm = Arm(request["robot"]["arm"])
         self.joints = JointWatch(request["budget_ticks"])
+        self.close_ticks = close_ticks(request)
         self.phase, self.goal, self.ticks, self.start = "reach", None, 0, None
 
     def end(self):
@@ -79,7 +89,7 @@ class StraightPull:
             return self._reach(base, handle)
         if self.phase == "grasp":
             self.ticks += 1
-            if self.ticks >= CLOSE_TICKS:
+            if self.ticks >= self.close_ticks:
                 if not obs["gripper"].get("handle"):
                     return command(status="failed", reason="the gripper missed the handle")
                 self.phase, self.ticks, self.start = "drag", 0, tuple(obs["grasp_point"])

@@ -195,7 +195,7 @@ impl Hand {
     }
 
     /// Control ticks to wait for a closing gripper to take hold.
-    fn close_ticks(&self) -> u32 {
+    pub(crate) fn close_ticks(&self) -> u32 {
         match self {
             Hand::Magic => 8,
             Hand::Fingers(g) => (g.max_opening / 2.0 / g.speed * 30.0).ceil() as u32 + 6,
