@@ -547,10 +547,7 @@ impl State {
         if settled || s.ticks > 60 {
             return Turn::Switch(Phase::Release { ticks: 0 }, open_gripper());
         }
-        let local = match self.hand {
-            Hand::Magic => world_to_base(obs.base, hold),
-            Hand::Fingers(_) => self.arm_goal(obs, hold, None, obs.base),
-        };
+        let local = self.arm_goal(obs, hold, None, obs.base);
         let dt = 1.0 / CONTROL_HZ as f64;
         match ik::solve_tracking(&self.robot.arm, local, self.pitch, &obs.arm, dt, 3.0) {
             Some((q, p)) => {
@@ -598,17 +595,16 @@ impl State {
         let base_cmd = self.base_command(obs, handle, target);
         let predicted = integrate_unicycle(obs.base, base_cmd, 1.0 / CONTROL_HZ as f64);
         let dt = 1.0 / CONTROL_HZ as f64;
+        let hold = self.arm_goal(obs, handle, None, predicted);
         let before = self.drive;
         let ahead = self.arm_goal(obs, handle, Some(target), predicted);
-        let (arm_spec, pitch) = (self.robot.arm.clone(), self.pitch);
-        let solve =
-            |local: [f64; 3]| ik::solve_tracking(&arm_spec, local, pitch, &obs.arm, dt, 3.0);
+        let (arm_spec, pitch) = (&self.robot.arm, self.pitch);
+        let solve = |local| ik::solve_tracking(arm_spec, local, pitch, &obs.arm, dt, 3.0);
         // Follow the path; if the next point is not trackable, at least hold the handle.
-        let mut q = solve(ahead);
-        if q.is_none() {
+        let q = solve(ahead).or_else(|| {
             self.drive = before;
-            q = solve(self.arm_goal(obs, handle, None, predicted));
-        }
+            solve(hold)
+        });
         if let Some((q, _)) = q {
             self.commanded(q);
         }

@@ -89,9 +89,8 @@ impl World {
         let (first, second) = (bars(fingers.pads[0]), bars(fingers.pads[1]));
         self.entities
             .iter()
-            .filter(|e| e.link.as_ref().is_some_and(|l| l.bar.is_some()))
             .find(|e| {
-                let bar = self.bar(e.id);
+                let bar = e.link.as_ref().and_then(|l| l.bar);
                 bar.is_some_and(|b| first.contains(&b) && second.contains(&b))
             })
             .map(|e| e.id)
