@@ -109,6 +109,9 @@ fn darker(color: [u8; 3], factor: f32) -> [u8; 3] {
     color.map(|c| (f32::from(c) * factor) as u8)
 }
 
+/// Narrowest polygon drawn, pixels: the painter fills nothing narrower.
+const MIN_POLYGON_EXTENT: f32 = 0.01;
+
 /// Fills a closed polygon (pixel coordinates) and optionally outlines it.
 fn polygon(
     pixmap: &mut Pixmap,
@@ -126,6 +129,12 @@ fn polygon(
     }
     pb.close();
     let Some(path) = pb.finish() else { return };
+    // A polygon with next to no area (a handle's bar seen edge-on from above) is not drawn:
+    // the painter would refuse to fill or outline it, with a warning each time.
+    let bounds = path.bounds();
+    if bounds.width() < MIN_POLYGON_EXTENT || bounds.height() < MIN_POLYGON_EXTENT {
+        return;
+    }
     pixmap.fill_path(
         &path,
         &paint(fill, 255),
