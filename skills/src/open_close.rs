@@ -15,10 +15,13 @@
 //! With the physical grasp the handle is a bar the open fingers must straddle and close round;
 //! they hold it by friction alone. So the hand comes in along its own heading (sideways, a pad
 //! would push the bar ahead of it), pointing into the front within [`MAX_FINGERS_SKEW`], from a
-//! stance found all round within [`FINGERS_MAX_SHIFT`]; the skill waits for the fingers to
-//! close, and then drives the grasp point itself, [`FINGERS_LEAD`] along the joint's path a
-//! tick, wherever the bar sits between the pads, taking the arm's tracking error off each goal
-//! (`FingerDrive`). A pull the pads' friction does not give slips the bar out of them.
+//! stance found as `pick` finds one for fingers (`Hand::reposition`: along the line to the
+//! handle, then all round it on the map, walking round a door in the way); the skill waits for
+//! the fingers to close, and then drives the grasp point itself, [`FINGERS_LEAD`] along the
+//! joint's path a tick, wherever the bar sits between the pads, taking the arm's tracking error
+//! off each goal (`FingerDrive`). A pull the pads' friction does not give slips the bar out of
+//! them. Before a second try, and when done, the open hand draws straight back along its own
+//! heading, so that neither pad sweeps the bar on the way out.
 
 use crate::approach::{front_normal, swing_radius};
 use crate::common::{Attempt, accept, info, step_attempt, turn_rate};
@@ -28,11 +31,11 @@ use crate::grid::InflatedGrid;
 use crate::ik::{self, Joints};
 use crate::motion::{ArmMotion, MotionStep, Waypoint};
 use crate::phase::{
-    Arm, MAX_MOVES, Turn, arm, base_move, close_at, drive, fail_letting_go, move_clearance,
+    Arm, BASE_MARGIN, MAX_MOVES, Turn, arm, close_at, drive, fail_letting_go, move_clearance,
     open_gripper, open_if_closed, reach_motion, run_phases, step_arm, step_motion,
 };
-use crate::pick::{FINGERS_MAX_SHIFT, Hand};
-use crate::reposition::{BaseMove, choose_pose, choose_pose_around};
+use crate::pick::Hand;
+use crate::reposition::BaseMove;
 use homie_plugin_api::kinematics::{base_to_world, world_to_base};
 use homie_plugin_api::{
     Action, ArmCommand, CONTROL_HZ, JointInfo, JointKind, PluginError, RobotSpec, Skill,
@@ -126,6 +129,8 @@ enum Phase {
     Release {
         ticks: u32,
     },
+    /// Backing the hand out from the handle before planning a new grasp of it.
+    Withdraw(ArmMotion),
     Retract(ArmMotion),
 }
 
@@ -377,6 +382,10 @@ impl State {
             Phase::Operate => self.operate(obs),
             Phase::Settle(settling) => self.settle(settling, obs),
             Phase::Release { ticks } => self.release(ticks, obs),
+            Phase::Withdraw(motion) => match step_motion(motion, &self.robot.arm, obs) {
+                MotionStep::Moving(q) => Turn::Reply(arm(q)),
+                _ => Turn::Enter(Phase::Plan),
+            },
             Phase::Retract(motion) => match step_motion(motion, &self.robot.arm, obs) {
                 MotionStep::Moving(q) => Turn::Reply(arm(q)),
                 _ => Turn::Reply(SkillCommand::done()),
@@ -408,30 +417,21 @@ impl State {
         if self.moves >= MAX_MOVES {
             return Turn::fail(format!("the handle of {name} is out of reach"));
         }
-        let (grid, clearance) = (self.grid.as_ref(), move_clearance(&self.robot));
         let feasible = |b: [f64; 3]| self.handle_plan(b, handle, exact).is_some();
-        // Fingers also need the hand to point into the front, which a move along the line to
-        // the handle does not change: they look all round, and further.
-        let (pose, shift) = match self.hand {
-            Hand::Magic => {
-                let pose =
-                    choose_pose(grid, obs.base, origin, xy(handle), 0.6, clearance, feasible);
-                (pose, 0.6)
-            }
-            Hand::Fingers(_) => {
-                let shift = FINGERS_MAX_SHIFT;
-                let (base, poi) = (obs.base, xy(handle));
-                let pose = choose_pose_around(grid, base, origin, poi, shift, clearance, feasible);
-                (pose, shift)
-            }
-        };
-        let Some(pose) = pose else {
+        let (grid, clearance) = (self.grid.as_ref(), move_clearance(&self.robot));
+        let route = self
+            .hand
+            .reposition(grid, obs.base, origin, xy(handle), clearance, feasible);
+        let Some(mv) =
+            route.and_then(|r| BaseMove::through(&r, self.robot.base_radius, BASE_MARGIN))
+        else {
             return Turn::fail(format!(
-                "the handle of {name} is out of reach from any base pose within {shift} m"
+                "the handle of {name} is out of reach {}",
+                self.hand.search_extent(grid.is_some())
             ));
         };
         self.moves += 1;
-        Turn::Enter(Phase::Base(base_move(pose, &self.robot)))
+        Turn::Enter(Phase::Base(mv))
     }
 
     /// Reaching onto the handle; on arrival the gripper closes.
@@ -476,7 +476,37 @@ impl State {
             )));
         }
         self.regrasps += 1;
-        Turn::Enter(Phase::Plan)
+        self.grasp_again(obs)
+    }
+
+    /// A second try at the handle: fingers first back out of it (reaching for the new
+    /// pre-grasp point straight from where they are, a pad would sweep the bar); the magic
+    /// grasp plans from where it is.
+    fn grasp_again(&self, obs: &SkillObservation) -> Turn<Phase> {
+        match self.hand {
+            Hand::Fingers(_) => Turn::Enter(Phase::Withdraw(self.back_out(obs))),
+            Hand::Magic => Turn::Enter(Phase::Plan),
+        }
+    }
+
+    /// The hand's move out from the handle: fingers straight back along the hand's heading, so
+    /// that the bar leaves the pads without either pushing it (out along the front, at a skew,
+    /// one pad would sweep the bar and swing the door back); the magic grasp out from the
+    /// door's or drawer's front as it is now (towards the base it could push a door that swung
+    /// past it).
+    fn back_out(&self, obs: &SkillObservation) -> ArmMotion {
+        let g = obs.grasp_point;
+        let shoulder = base_to_world(obs.base, self.robot.arm.shoulder);
+        let away = match self.hand {
+            Hand::Fingers(_) => geom::normalize2([shoulder[0] - g[0], shoulder[1] - g[1]]),
+            Hand::Magic => front_normal(&self.joint, self.handle(obs)),
+        };
+        let d = away
+            .or_else(|| geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]]))
+            .unwrap_or([0.0, 0.0]);
+        let back = [g[0] + d[0] * 0.12, g[1] + d[1] * 0.12, g[2]];
+        let pitch = ik::gripper_pitch(&obs.arm);
+        ArmMotion::new(g, &obs.arm, vec![Waypoint::new(back, pitch, 0.2)])
     }
 
     /// Moving the grasped handle towards the goal, watching for progress; at the goal, the
@@ -490,7 +520,7 @@ impl State {
                 return Turn::Reply(fail_letting_go(format!("lost the handle of {name}")));
             }
             self.regrasps += 1;
-            return Turn::Enter(Phase::Plan);
+            return self.grasp_again(obs);
         }
         if self.done(position) {
             return Turn::Enter(Phase::Settle(Settling {
@@ -563,19 +593,7 @@ impl State {
     fn release(&self, ticks: &mut u32, obs: &SkillObservation) -> Turn<Phase> {
         *ticks += 1;
         if obs.gripper.handle.is_none() || *ticks > 5 {
-            // Move the hand out, away from the door's or drawer's front as it is
-            // now (towards the base it could push a door that swung past it).
-            let g = obs.grasp_point;
-            let d = front_normal(&self.joint, self.handle(obs))
-                .or_else(|| geom::normalize2([obs.base[0] - g[0], obs.base[1] - g[1]]))
-                .unwrap_or([0.0, 0.0]);
-            let back = [g[0] + d[0] * 0.12, g[1] + d[1] * 0.12, g[2]];
-            let pitch = ik::gripper_pitch(&obs.arm);
-            return Turn::Enter(Phase::Retract(ArmMotion::new(
-                g,
-                &obs.arm,
-                vec![Waypoint::new(back, pitch, 0.2)],
-            )));
+            return Turn::Enter(Phase::Retract(self.back_out(obs)));
         }
         Turn::Reply(open_gripper())
     }

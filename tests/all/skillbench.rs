@@ -299,6 +299,19 @@ fn with_fingers_on_the_handle_too_a_straight_pull_scores_clearly_below_the_built
 }
 
 #[test]
+fn with_fingers_on_the_handle_a_straight_push_scores_clearly_below_the_built_in_close() {
+    let action = homie_plugin_api::Action::Close;
+    let profile = Some(homie::world::Profile::Realistic);
+    reference_scores_clearly_below(
+        action,
+        "straight-pull",
+        "straight_pull_skill.py",
+        120,
+        profile,
+    );
+}
+
+#[test]
 fn under_perception_a_centroid_pick_scores_clearly_below_look_pick() {
     let action = homie_plugin_api::Action::Pick;
     let reference = Reference {

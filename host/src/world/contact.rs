@@ -39,6 +39,29 @@ pub(crate) fn touching(
         })
 }
 
+/// The colliders touching `collider` through an active contact, each with the unit normal of
+/// that contact pointing from `collider` towards it.
+pub(crate) fn touching_along(
+    physics: &PhysicsWorld,
+    collider: ColliderHandle,
+) -> impl Iterator<Item = (ColliderHandle, Vector)> + '_ {
+    physics
+        .narrow_phase
+        .contact_pairs_with(collider)
+        .filter_map(move |pair| {
+            let manifold = pair
+                .manifolds()
+                .iter()
+                .find(|m| m.data.num_active_contacts() > 0)?;
+            let normal = manifold.data.normal;
+            Some(if pair.collider1 == collider {
+                (pair.collider2, normal)
+            } else {
+                (pair.collider1, -normal)
+            })
+        })
+}
+
 impl World {
     /// Starts the robot's [`ContactLoad`] afresh (a benchmark measures one attempt), its pads
     /// meant to touch `exempt`.

@@ -1,6 +1,7 @@
 //! The physical grasp: a kinematic hand at the grasp point, turned with the base, the shoulder
 //! yaw and the arm's total pitch, carrying two finger pads on prismatic joints whose motors
-//! squeeze with a bounded force. An object is held while both pads touch it; friction alone
+//! squeeze with a bounded force. An object is held once both pads press it with their inner
+//! faces, and while both still touch it; friction alone
 //! carries it (static friction, [`super::grip`]), so a poor grasp or a fast motion lets it slip
 //! or drop.
 
@@ -18,6 +19,10 @@ const PAD_HALF_THICKNESS: f32 = 0.006;
 const PAD_MASS: f32 = 0.1;
 /// Friction of a pad (rubber on the scene's surfaces).
 const PAD_FRICTION: f32 = 1.2;
+/// Least cosine between a pad's contact normal and the way across to the other pad for the
+/// contact to squeeze what it touches (60°: the inner face and the edges beside it, not the
+/// pad's tip or back).
+const INNER_FACE_COS: f32 = 0.5;
 /// Stiffness of a finger's position motor, N/m: a 1 cm squeeze already reaches 50 N.
 const MOTOR_STIFFNESS: f32 = 5000.0;
 /// Damping of a finger's position motor, N·s/m.
@@ -40,7 +45,7 @@ pub(crate) struct Fingers {
     target: f64,
     /// Whether the fingers are closing.
     closing: bool,
-    /// The object both pads touch.
+    /// The object the pads hold ([`Fingers::pinched`]).
     pub(crate) held: Option<EntityId>,
     /// Where the held object sticks in the hand ([`super::grip`]).
     pub(super) grip: Option<Grip>,
@@ -180,29 +185,80 @@ impl Fingers {
         [offset(self.pads[0], 1.0), offset(self.pads[1], -1.0)]
     }
 
-    /// The objects one pad touches now.
-    fn touching(world: &World, pad: ColliderHandle) -> Vec<EntityId> {
+    /// The colliders pad `k` touches with `faces`. A pad takes hold only with its inner face,
+    /// the one turned to the other pad (the contact's normal within 60° of the way across to
+    /// it): what a pad's tip or back touches is not between the pads, so closing them does not
+    /// pinch it. What the pads hold stays held while both touch it with any face (it may turn
+    /// in the grip).
+    pub(super) fn touched_by(
+        &self,
+        physics: &PhysicsWorld,
+        k: usize,
+        faces: Faces,
+    ) -> Vec<ColliderHandle> {
+        let Some(hand) = physics.bodies.get(self.hand) else {
+            return Vec::new();
+        };
+        // Pad 0 sits on the hand's +y side, pad 1 on its -y side.
+        let side = if k == 0 { -1.0 } else { 1.0 };
+        let inward = hand.position().rotation * Vector::new(0.0, side, 0.0);
+        super::contact::touching_along(physics, self.pads[k])
+            .filter(|(_, normal)| faces == Faces::Any || normal.dot(inward) >= INNER_FACE_COS)
+            .map(|(other, _)| other)
+            .collect()
+    }
+
+    /// Whether both pads touch `collider` with `faces`.
+    pub(super) fn both_touch(
+        &self,
+        physics: &PhysicsWorld,
+        collider: ColliderHandle,
+        faces: Faces,
+    ) -> bool {
+        (0..2).all(|k| self.touched_by(physics, k, faces).contains(&collider))
+    }
+
+    /// The entities pad `k` touches with `faces` now.
+    fn touching(world: &World, fingers: &Fingers, k: usize, faces: Faces) -> Vec<EntityId> {
         let physics = &world.physics;
-        super::contact::touching(physics, pad)
-            .filter_map(|(other, _)| {
+        fingers
+            .touched_by(physics, k, faces)
+            .into_iter()
+            .filter_map(|other| {
                 let tag = physics.colliders.get(other)?.user_data;
                 (tag != NO_ENTITY).then_some(EntityId(tag as u32))
             })
             .collect()
     }
 
-    /// The graspable object both pads of `world`'s fingers touch, if any.
+    /// The graspable object the pads hold: the one they held while both still touch it, or
+    /// one both squeeze with their inner faces.
     pub(crate) fn pinched(world: &World) -> Option<EntityId> {
         let fingers = world.fingers.as_ref()?;
-        let first = Fingers::touching(world, fingers.pads[0]);
-        let second = Fingers::touching(world, fingers.pads[1]);
-        first.into_iter().find(|id| {
-            second.contains(id)
-                && world.entities.get(id.0 as usize).is_some_and(|e| {
-                    e.kind == homie_plugin_api::TargetKind::Object && e.affordances.graspable
-                })
+        let both = |faces| {
+            let second = Fingers::touching(world, fingers, 1, faces);
+            Fingers::touching(world, fingers, 0, faces)
+                .into_iter()
+                .filter(move |id| second.contains(id))
+        };
+        if let Some(kept) = fingers.held.filter(|&id| both(Faces::Any).any(|t| t == id)) {
+            return Some(kept);
+        }
+        both(Faces::Inner).find(|id| {
+            world.entities.get(id.0 as usize).is_some_and(|e| {
+                e.kind == homie_plugin_api::TargetKind::Object && e.affordances.graspable
+            })
         })
     }
+}
+
+/// Which of a pad's contacts count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Faces {
+    /// Only those on its inner face, for taking hold.
+    Inner,
+    /// Any, for keeping hold.
+    Any,
 }
 
 #[cfg(test)]
@@ -359,7 +415,9 @@ pub(super) mod tests {
     }
 
     /// Closed fingers pressed sideways into the apple.
-    fn pushed_apple(exempt: bool) -> super::super::ContactLoad {
+    /// The world after closed pads pushed the apple on the counter 2 cm past their tips' reach
+    /// of its centre, the contacts counted with the apple `exempt` or not, and the apple.
+    fn pushed_apple(exempt: bool) -> (World, EntityId) {
         let (mut world, apple) = at_the_counter();
         let center = world.entity_box(apple).center;
         swing_to(&mut world, [center[0] - 0.2, center[1] + 0.15, center[2]]);
@@ -367,16 +425,25 @@ pub(super) mod tests {
         move_to(&mut world, [center[0] - 0.2, center[1], center[2]], 30);
         world.reset_contacts(exempt.then_some(apple));
         move_to(&mut world, [center[0] - 0.02, center[1], center[2]], 40);
-        world.robot().contacts
+        (world, apple)
+    }
+
+    #[test]
+    fn closed_pads_pushing_an_object_with_their_tips_move_it_without_holding_it() {
+        let (world, apple) = pushed_apple(false);
+        let before = at_the_counter().0.entity_box(apple).center;
+        let after = world.entity_box(apple).center;
+        assert!(after[0] - before[0] > 0.01, "{before:?} → {after:?}");
+        assert_eq!(world.held(), None);
     }
 
     #[test]
     fn pads_pushing_what_they_do_not_hold_are_charged_its_contact_impulse() {
-        let pushed = pushed_apple(false);
+        let pushed = pushed_apple(false).0.robot().contacts;
         assert!(pushed.impulse > 0.01, "{pushed:?}");
         assert!(pushed.peak_force > 1.0, "{pushed:?}");
         // The object the skill is meant to handle is exempt.
-        let meant = pushed_apple(true);
+        let meant = pushed_apple(true).0.robot().contacts;
         assert_eq!(meant.impulse, 0.0, "{meant:?}");
     }
 }

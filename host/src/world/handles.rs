@@ -3,8 +3,9 @@
 //!
 //! Each link gets a vertical bar ([`BAR_RADIUS`], [`BAR_HALF_LENGTH`]) at its handle point
 //! (the scenes put handles 3–4 cm out from the front, where a bar on standoffs stands); only
-//! the pads touch it. While the closing pads both touch a door's or drawer's bar, and the arm
-//! does not reach through another door or drawer, the handle is held. The solver's own contact friction
+//! the pads touch it. Once the closing pads both press a door's or drawer's bar with their
+//! inner faces (`Fingers::touched_by`), the handle is held while both still touch it and the arm
+//! does not reach through another door or drawer. The solver's own contact friction
 //! creeps under a steady load (see [`super::grip`]), so the hold is a stick–slip contact: the
 //! point of the bar where the pads took hold is tied to the hand by a stiff spring-damper
 //! across the fingers' axis (along it the pads' contacts push and pull themselves), whose
@@ -12,6 +13,7 @@
 //! measured squeeze. A pull beyond the cap slides the tie along the bar, as pads slip; a handle
 //! that slips out of the pads, or pads that open, let go.
 
+use super::fingers::Faces;
 use super::geometry::vec3;
 use super::groups::HANDLE_GROUPS;
 use super::step::PHYSICS_DT;
@@ -74,30 +76,36 @@ impl World {
         self.entity(id).link.as_ref()?.bar
     }
 
-    /// The door or drawer whose bar both closing pads touch, unless the arm reaches through
-    /// another door or drawer to it.
+    /// The door or drawer whose bar the closing pads hold (see the module's note), unless the
+    /// arm reaches through another door or drawer to it.
     fn pinched_handle(&self) -> Option<EntityId> {
         let fingers = self.fingers.as_ref()?;
         if !fingers.closing() {
             return None;
         }
-        let bars = |pad| {
-            super::contact::touching(&self.physics, pad)
-                .map(|(c, _)| c)
-                .collect::<Vec<_>>()
-        };
-        let (first, second) = (bars(fingers.pads[0]), bars(fingers.pads[1]));
-        self.entities
-            .iter()
-            .find(|e| {
-                let bar = e.link.as_ref().and_then(|l| l.bar);
-                bar.is_some_and(|b| first.contains(&b) && second.contains(&b))
-            })
-            .map(|e| e.id)
-            .filter(|&id| !self.arm_blocked_by_link(self.link_body(id)))
+        // The bar held stays held while both pads touch it; another is taken by the pads'
+        // inner faces (`Fingers::touched_by`).
+        let kept = fingers.handle.map(|g| g.entity).filter(|&id| {
+            self.bar(id)
+                .is_some_and(|b| fingers.both_touch(&self.physics, b, Faces::Any))
+        });
+        kept.or_else(|| {
+            let (first, second) = (
+                fingers.touched_by(&self.physics, 0, Faces::Inner),
+                fingers.touched_by(&self.physics, 1, Faces::Inner),
+            );
+            self.entities
+                .iter()
+                .find(|e| {
+                    let bar = e.link.as_ref().and_then(|l| l.bar);
+                    bar.is_some_and(|b| first.contains(&b) && second.contains(&b))
+                })
+                .map(|e| e.id)
+        })
+        .filter(|&id| !self.arm_blocked_by_link(self.link_body(id)))
     }
 
-    /// After a physics step: takes hold of the handle both pads touch, keeping the tie where
+    /// After a physics step: takes hold of the handle the pads pinch, keeping the tie where
     /// the pads took hold, or lets go of the one they no longer pinch.
     pub(super) fn update_handle_pinch(&mut self) {
         let Some(fingers) = &self.fingers else {

@@ -162,8 +162,10 @@ impl RobotState {
     }
 
     /// Moves the arm joints over `dt` according to the current arm command; a position target
-    /// is missed by each joint's tracking error `offsets`.
-    pub(crate) fn integrate_arm(&mut self, dt: f64, offsets: &[f64; ARM_DOF]) {
+    /// is missed by each joint's tracking error `offsets`. A joint moves towards its position
+    /// target by the remaining distance over `spread` (the physics steps left in the control
+    /// tick, so that the move is even over the tick; 1: all at once), at most at its speed limit.
+    pub(crate) fn integrate_arm(&mut self, dt: f64, offsets: &[f64; ARM_DOF], spread: u32) {
         let limits = self.spec.arm.limits;
         for k in 0..ARM_DOF {
             let step = limits[k].max_velocity * dt;
@@ -172,7 +174,7 @@ impl RobotState {
                 ArmCommand::Velocity(v) => self.arm[k] + v[k] * dt,
                 ArmCommand::Position(q) => {
                     let target = (q[k] + offsets[k]).clamp(limits[k].lower, limits[k].upper);
-                    self.arm[k] + (target - self.arm[k]).clamp(-step, step)
+                    self.arm[k] + ((target - self.arm[k]) / f64::from(spread)).clamp(-step, step)
                 }
             };
             self.arm[k] = next.clamp(limits[k].lower, limits[k].upper);
@@ -221,5 +223,36 @@ impl RobotState {
             .iter()
             .zip(&self.spec.arm.rest)
             .all(|(q, r)| (q - r).abs() <= tolerance)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spread_position_move_is_even_over_the_steps_left_and_a_single_one_is_at_once() {
+        let mut physics = PhysicsWorld::new();
+        let mut robot = RobotState::spawn(&mut physics, RobotSpec::default(), [0.0; 3]);
+        let start = robot.arm;
+        let mut goal = start;
+        // Well inside one step's speed limit.
+        goal[2] += 0.004;
+        robot.arm_command = ArmCommand::Position(goal);
+        let dt = 1.0 / 120.0;
+        let mut moved = Vec::new();
+        for left in (1..=4).rev() {
+            let before = robot.arm[2];
+            robot.integrate_arm(dt, &[0.0; ARM_DOF], left);
+            moved.push(robot.arm[2] - before);
+        }
+        for step in &moved {
+            assert!((step - 0.001).abs() < 1e-12, "{moved:?}");
+        }
+        assert!((robot.arm[2] - goal[2]).abs() < 1e-12);
+        goal[2] -= 0.004;
+        robot.arm_command = ArmCommand::Position(goal);
+        robot.integrate_arm(dt, &[0.0; ARM_DOF], 1);
+        assert_eq!(robot.arm[2], goal[2]);
     }
 }

@@ -45,8 +45,8 @@ impl World {
             GripperCommand::Close => self.close_gripper(),
         }
         let start = self.robot.pose;
-        for _ in 0..SUBSTEPS {
-            self.substep();
+        for done in 0..SUBSTEPS {
+            self.substep(SUBSTEPS - done);
         }
         let period = 1.0 / f64::from(CONTROL_HZ);
         let (dx, dy) = (self.robot.pose[0] - start[0], self.robot.pose[1] - start[1]);
@@ -58,9 +58,15 @@ impl World {
         report
     }
 
-    fn substep(&mut self) {
+    /// One physics step, `left` of this control tick's counting this one.
+    fn substep(&mut self, left: u32) {
         let dt = PHYSICS_DT;
-        self.robot.integrate_arm(dt, &self.noise.arm_offsets);
+        // Under the physical grasp the arm's servo spreads the tick's move evenly over its
+        // steps (made in the first one, the move would be a velocity spike at the pads); the
+        // magic grasp keeps EMMOE's behaviour, each joint at its speed limit to its target.
+        let spread = if self.fingers.is_some() { left } else { 1 };
+        self.robot
+            .integrate_arm(dt, &self.noise.arm_offsets, spread);
         self.move_base(dt);
         let gripper = self.robot.gripper_pose();
         if let Some(body) = self.physics.bodies.get_mut(self.robot.gripper_body) {
@@ -82,7 +88,7 @@ impl World {
         self.update_handle_pinch();
     }
 
-    /// The physical grasp: the object both pads touch while the fingers close is held (and,
+    /// The physical grasp: the object the closing fingers pinch ([`Fingers::pinched`]) is held (and,
     /// like the magic grasp's, stops touching the robot's base); anything else is not.
     fn update_pinch(&mut self) {
         let Some(before) = self.fingers.as_ref().map(|f| f.held) else {

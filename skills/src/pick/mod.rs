@@ -144,7 +144,7 @@ impl Hand {
     /// closes on any side, so moving along the line to the object suffices; fingers need the
     /// object's narrow side across them, so after the line the stance search
     /// ([`route_to_stance`]) looks all around the object, routing the base around its support.
-    fn reposition(
+    pub(crate) fn reposition(
         &self,
         grid: Option<&InflatedGrid>,
         base: [f64; 3],
@@ -167,7 +167,7 @@ impl Hand {
 
     /// How far around the object a new base pose is looked for (all round it only with a
     /// map), in words.
-    fn search_extent(&self, mapped: bool) -> String {
+    pub(crate) fn search_extent(&self, mapped: bool) -> String {
         match self {
             Hand::Magic => format!("from any base pose within {MAX_SHIFT} m"),
             Hand::Fingers(_) if mapped => format!(
