@@ -1,9 +1,8 @@
 //! The physical grasp: a kinematic hand at the grasp point, turned with the base, the shoulder
 //! yaw and the arm's total pitch, carrying two finger pads on prismatic joints whose motors
 //! squeeze with a bounded force. An object is held once both pads press it with their inner
-//! faces, and while both still touch it; friction alone
-//! carries it (static friction, [`super::grip`]), so a poor grasp or a fast motion lets it slip
-//! or drop.
+//! faces, and while both still touch it; friction alone carries it (static friction,
+//! [`super::grip`]), so a poor grasp or a fast motion lets it slip or drop.
 
 use super::grip::Grip;
 use super::groups::{FINGER_GROUPS, NO_ENTITY};
@@ -414,9 +413,9 @@ pub(super) mod tests {
         );
     }
 
-    /// Closed fingers pressed sideways into the apple.
-    /// The world after closed pads pushed the apple on the counter 2 cm past their tips' reach
-    /// of its centre, the contacts counted with the apple `exempt` or not, and the apple.
+    /// The world after closed fingers pushed the apple on the counter with their tips, the
+    /// grasp point driven to 2 cm short of the apple's centre, its contacts counted with the
+    /// apple `exempt` or not; and the apple.
     fn pushed_apple(exempt: bool) -> (World, EntityId) {
         let (mut world, apple) = at_the_counter();
         let center = world.entity_box(apple).center;
