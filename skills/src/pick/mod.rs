@@ -144,6 +144,8 @@ impl Hand {
     /// closes on any side, so moving along the line to the object suffices; fingers need the
     /// object's narrow side across them, so after the line the stance search
     /// ([`route_to_stance`]) looks all around the object, routing the base around its support.
+    /// `feasible` tells a base pose the grasp can be made from; `open` and `close` use this
+    /// for a handle (`poi`), whose fingers must point into the front.
     pub(crate) fn reposition(
         &self,
         grid: Option<&InflatedGrid>,
