@@ -23,6 +23,18 @@ const HANDLE_STIFFNESS: f64 = 400.0;
 /// Damping of the handle grasp's spring, N·s/m.
 const HANDLE_DAMPING: f64 = 40.0;
 
+/// The heaviest loose object the base shoves aside under the physical grasp, kg.
+pub(super) const PUSHABLE_MASS: f32 = 5.0;
+
+/// Whether a collider is a loose object light enough for the base to shove ([`PUSHABLE_MASS`]).
+fn is_pushable(collider: &Collider) -> bool {
+    collider
+        .collision_groups()
+        .memberships
+        .contains(super::groups::OBJECT)
+        && collider.mass() <= PUSHABLE_MASS
+}
+
 /// Counters of the work a world has done.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct StepStats {
@@ -108,7 +120,10 @@ impl World {
         }
     }
 
-    /// Moves the base through the sliding character controller: it never enters obstacles.
+    /// Moves the base through the sliding character controller: it never enters obstacles. Under
+    /// the physical grasp a loose object of at most [`PUSHABLE_MASS`] is no obstacle: the kinematic
+    /// base shoves it through their contact, as a real base shoves a dropped remote (under the
+    /// magic grasp every object blocks the base, as before).
     fn move_base(&mut self, dt: f64) {
         let [v, w] = self.robot.base_command;
         let pose = self.robot.pose;
@@ -133,9 +148,13 @@ impl World {
         let mut moved = [0.0, 0.0];
         let mut touched = false;
         if v != 0.0 {
+            let physical = self.fingers.is_some();
+            let blocks =
+                |_: ColliderHandle, collider: &Collider| !(physical && is_pushable(collider));
             let filter = QueryFilter::default()
                 .groups(BASE_OBSTACLES)
-                .exclude_rigid_body(self.robot.base_body);
+                .exclude_rigid_body(self.robot.base_body)
+                .predicate(&blocks);
             let queries = self.physics.query_pipeline_with_filter(filter);
             let movement = self.controller.move_shape(
                 dt as f32,

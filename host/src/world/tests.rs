@@ -1,6 +1,6 @@
 use super::*;
 use crate::scene;
-use homie_plugin_api::{ArmCommand, GripperCommand, Relation, SkillCommand};
+use homie_plugin_api::{ArmCommand, GraspModel, GripperCommand, Relation, SkillCommand};
 use std::path::Path;
 
 pub(crate) fn apartment() -> Arc<Scene> {
@@ -278,4 +278,52 @@ fn a_target_inside_a_closed_container_says_so() {
     let apple = world.target_info(id(&world, "apple"));
     let top = apple.support.expect("the apple rests on the counter");
     assert!(!top.inside && !top.closed, "{top:?}");
+}
+
+/// The bedroom with the robot facing east and the apple put down on the floor 0.7 m ahead.
+fn apple_on_the_floor_ahead(grasp: GraspModel) -> (World, EntityId) {
+    let settings = WorldSettings {
+        grasp,
+        ..WorldSettings::default()
+    };
+    let start = [12.0, 4.2, 0.0];
+    let mut world = World::with_settings(apartment(), RobotSpec::default(), start, settings, 1);
+    let apple = id(&world, "apple");
+    let body = world.entity(apple).body.expect("the apple is a body");
+    if let Some(body) = world.physics.bodies.get_mut(body) {
+        body.set_translation(Vector::new(12.7, 4.2, 0.05), true);
+    }
+    drive(&mut world, 0.0, 0.0, 30);
+    (world, apple)
+}
+
+#[test]
+fn under_the_physical_grasp_the_base_shoves_a_dropped_object_aside() {
+    let (mut world, apple) = apple_on_the_floor_ahead(GraspModel::Physical);
+    let before = world.body_position(apple).expect("apple");
+    drive(&mut world, 0.5, 0.0, 90);
+    let after = world.body_position(apple).expect("apple");
+    let x = world.robot().pose[0];
+    assert!(x > before[0], "the base stopped at the apple: x = {x}");
+    assert!(
+        step::distance(before, after) > 0.1,
+        "{before:?} → {after:?}"
+    );
+    assert!(
+        after.iter().all(|v| v.is_finite()) && after[2] > -0.01,
+        "{after:?}"
+    );
+}
+
+#[test]
+fn under_the_magic_grasp_a_dropped_object_blocks_the_base() {
+    let (mut world, apple) = apple_on_the_floor_ahead(GraspModel::Magic);
+    let before = world.body_position(apple).expect("apple");
+    drive(&mut world, 0.5, 0.0, 90);
+    let x = world.robot().pose[0];
+    assert!(
+        x < before[0] - 0.3,
+        "the base drove over the apple: x = {x}"
+    );
+    assert!(world.robot().collision_steps > 0);
 }
