@@ -3,6 +3,12 @@
 //! Each round it counts how many keypath nodes the history has already completed (successful
 //! entries matching the nodes in order, greedily) and issues the next one. A failed subtask is
 //! thus issued again; after the last node, and when the task has no keypath, it answers `[End]`.
+//!
+//! One detour leaves the keypath: a Put that failed because the object is no longer in the hand
+//! (it slipped out on the way, which only a physical grasp lets happen) sends the oracle back
+//! for it: Go to the object, Pick it, Go to the Put's place again (the keypath's last Go to
+//! before the Put), then the Put. The detour is derived from the history and the inventory
+//! alone, so a re-asked round gets the same answer.
 //! Its `Model:` line names the first offered model that performs the subtask's action.
 
 use homie_plugin_api::{
@@ -26,16 +32,26 @@ fn same_name(a: Option<&str>, b: Option<&str>) -> bool {
     }
 }
 
+/// The subtask of a history entry: as parsed by the host, or read from its text.
+fn entry_subtask(entry: &HistoryEntry) -> Option<Subtask> {
+    entry
+        .subtask
+        .clone()
+        .or_else(|| Subtask::parse_bracket(&format!("[{}]", entry.text)).ok())
+}
+
+/// Whether a history entry is a Pick of `object`, whatever its outcome.
+fn entry_is_pick_of(entry: &HistoryEntry, object: &str) -> bool {
+    entry_subtask(entry)
+        .is_some_and(|s| s.action == Action::Pick && same_name(s.target.as_deref(), Some(object)))
+}
+
 /// Whether a history entry is a successful execution of `node`.
 fn completes(entry: &HistoryEntry, node: &Subtask) -> bool {
     if !entry.success {
         return false;
     }
-    let parsed = entry
-        .subtask
-        .clone()
-        .or_else(|| Subtask::parse_bracket(&format!("[{}]", entry.text)).ok());
-    parsed.is_some_and(|s| {
+    entry_subtask(entry).is_some_and(|s| {
         s.action == node.action
             && same_name(s.target.as_deref(), node.target.as_deref())
             && same_name(s.place.as_deref(), node.place.as_deref())
@@ -56,15 +72,20 @@ impl OraclePlanner {
 
     /// How many nodes of the keypath `history` has completed, matched greedily in order.
     pub fn progress(&self, history: &[HistoryEntry]) -> usize {
-        let mut done = 0;
-        for entry in history {
-            match self.keypath.get(done) {
-                Some(node) if completes(entry, node) => done += 1,
+        self.completions(history).len()
+    }
+
+    /// The index in `history` of the entry that completed each node, for the nodes completed.
+    fn completions(&self, history: &[HistoryEntry]) -> Vec<usize> {
+        let mut matched = Vec::new();
+        for (index, entry) in history.iter().enumerate() {
+            match self.keypath.get(matched.len()) {
+                Some(node) if completes(entry, node) => matched.push(index),
                 Some(_) => {}
                 None => break,
             }
         }
-        done
+        matched
     }
 
     /// The subtask it issues after `history`: the next uncompleted node, or End.
@@ -73,6 +94,57 @@ impl OraclePlanner {
             .get(self.progress(history))
             .cloned()
             .unwrap_or_else(Subtask::end)
+    }
+
+    /// The subtask it issues after `history` with `inventory` in the hand: the detour for an
+    /// object lost before its Put (see the [module documentation](self)), else
+    /// [`next_subtask`](Self::next_subtask).
+    pub fn next_subtask_holding(&self, history: &[HistoryEntry], inventory: &[String]) -> Subtask {
+        self.detour(history, inventory)
+            .unwrap_or_else(|| self.next_subtask(history))
+    }
+
+    /// The detour's next step, while one is under way.
+    fn detour(&self, history: &[HistoryEntry], inventory: &[String]) -> Option<Subtask> {
+        let completions = self.completions(history);
+        let put = self.keypath.get(completions.len())?;
+        let object = put.target.as_deref()?;
+        if put.action != Action::Put {
+            return None;
+        }
+        let since = completions.last().map_or(0, |&index| index + 1);
+        let recent = &history[since.min(history.len())..];
+        let is = |entry: &HistoryEntry, action: Action, success: bool| {
+            entry.success == success
+                && entry_subtask(entry).is_some_and(|s| {
+                    s.action == action && same_name(s.target.as_deref(), Some(object))
+                })
+        };
+        // A lost object is noticed by the Put that fails on it.
+        if !recent.iter().any(|e| is(e, Action::Put, false)) {
+            return None;
+        }
+        let held = inventory
+            .iter()
+            .any(|name| same_name(Some(name), Some(object)));
+        if !held {
+            let at_object = recent
+                .last()
+                .is_some_and(|e| is(e, Action::GoTo, true) || entry_is_pick_of(e, object));
+            let action = if at_object {
+                Action::Pick
+            } else {
+                Action::GoTo
+            };
+            return Some(Subtask::new(action, object));
+        }
+        let picked = recent.iter().rposition(|e| is(e, Action::Pick, true))?;
+        let place = self.keypath[..completions.len()]
+            .iter()
+            .rev()
+            .find(|node| node.action == Action::GoTo)?;
+        let there = recent[picked..].iter().any(|e| completes(e, place));
+        (!there).then(|| place.clone())
     }
 
     /// The model named for `action`: the first of `models` that performs it; for End (or when
@@ -106,8 +178,15 @@ impl Planner for OraclePlanner {
     fn plan(&mut self, request: &PlanRequest) -> Result<PlanResponse, PluginError> {
         let done = self.progress(&request.history);
         let total = self.keypath.len();
-        let subtask = self.next_subtask(&request.history);
-        let analysis = if total == 0 {
+        let subtask = self.next_subtask_holding(&request.history, &request.inventory);
+        let detour = subtask != self.next_subtask(&request.history);
+        let analysis = if detour {
+            format!(
+                "The object of subtask {} of {total} is no longer in the hand; I fetch it again \
+                 before that subtask.",
+                done + 1
+            )
+        } else if total == 0 {
             "No keypath is annotated for this task, so I end it.".to_string()
         } else if done >= total {
             "Every subtask of the annotated keypath is done, so the task is finished.".to_string()
@@ -285,6 +364,65 @@ mod tests {
             oracle.next_subtask(&history),
             Subtask::new(Action::Open, "fridge")
         );
+    }
+
+    #[test]
+    fn an_object_lost_before_its_put_is_fetched_again() {
+        let mut oracle = OraclePlanner::new();
+        let keypath = vec![
+            Subtask::new(Action::GoTo, "table"),
+            Subtask::new(Action::Pick, "apple"),
+            Subtask::new(Action::GoTo, "sink"),
+            Subtask::put("apple", "sink"),
+            Subtask::end(),
+        ];
+        oracle.begin_trial(&start(vec![keypath])).expect("begin");
+        let ask = |oracle: &mut OraclePlanner, history: &[HistoryEntry], held: bool| {
+            let mut request = request(history);
+            request.inventory = if held { vec!["Apple".into()] } else { vec![] };
+            oracle.plan(&request).expect("plan").text
+        };
+        let mut history = Vec::new();
+        for (held, success) in [(false, true), (false, true), (true, true)] {
+            let a = ask(&mut oracle, &history, held);
+            execute(&mut history, &a, success);
+        }
+        // The apple slipped out on the way: the Put fails on an empty hand.
+        let a = ask(&mut oracle, &history, false);
+        assert!(a.contains("Subtask: [Put, apple, sink]"), "{a}");
+        execute(&mut history, &a, false);
+        let steps = [
+            (false, "[Go to, apple]", true),
+            (false, "[Pick, apple]", false),
+            (false, "[Pick, apple]", true),
+            (true, "[Go to, sink]", true),
+            (true, "[Put, apple, sink]", true),
+            (false, "[End]", true),
+        ];
+        for (held, expected, success) in steps {
+            let a = ask(&mut oracle, &history, held);
+            assert!(
+                a.contains(&format!("Subtask: {expected}")),
+                "{expected}: {a}"
+            );
+            execute(&mut history, &a, success);
+        }
+        assert_eq!(oracle.progress(&history), 5);
+    }
+
+    #[test]
+    fn a_put_failing_with_the_object_in_hand_is_tried_again() {
+        let mut oracle = OraclePlanner::new();
+        let keypath = vec![Subtask::put("apple", "sink"), Subtask::end()];
+        oracle.begin_trial(&start(vec![keypath])).expect("begin");
+        let mut history = Vec::new();
+        let held = vec!["apple".to_string()];
+        for _ in 0..2 {
+            let subtask = oracle.next_subtask_holding(&history, &held);
+            assert_eq!(subtask, Subtask::put("apple", "sink"));
+            let text = format!("Analysis: a.\nSubtask: {subtask}\nModel: RT-1-X");
+            execute(&mut history, &text, false);
+        }
     }
 
     #[test]
