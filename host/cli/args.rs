@@ -15,7 +15,9 @@ pub(crate) struct Cli {
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub(crate) enum Command {
-    /// Run an experiment and print its metrics.
+    /// Run an experiment and print its metrics. A run directory that holds trials of the same
+    /// setup (its fingerprint in `manifest.json`) is resumed: only the trials not yet committed
+    /// run, and the run is scored from every committed journal; another setup is refused.
     Run {
         /// The experiment configuration.
         #[arg(default_value = "config.toml")]
@@ -23,6 +25,18 @@ pub(crate) enum Command {
         /// Run directory (default: `<experiment.output>/<experiment.name>`).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Start afresh instead of resuming; refused while committed trials are there, unless
+        /// `--overwrite` is given too.
+        #[arg(long)]
+        fresh: bool,
+        /// With `--fresh`: remove the committed trials of the run directory first.
+        #[arg(long, requires = "fresh")]
+        overwrite: bool,
+        /// Run only the K-th of N interleaved slices of the (task, trial) pairs (K from 1),
+        /// into `<run directory>/shards/K-of-N/`; `auto/N` takes K from the scheduler
+        /// (`SLURM_ARRAY_TASK_ID`, `JOB_COMPLETION_INDEX` or `HQ_TASK_ID`, counted from 0).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,
@@ -95,6 +109,30 @@ pub(crate) enum Command {
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,
+    },
+    /// Merge the shards of one experiment (`homie run --shard K/N`) into its run directory:
+    /// the same bytes an unsharded run writes. Refuses shards of different setups, a trial
+    /// committed twice with different bytes, and (exit status 2) missing trials, each listed.
+    Merge {
+        /// Shard directories, or one run directory whose `shards/` to merge.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged run directory (default: the run directory the shards are in).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Score the trials there are when some are missing, and list the missing ones in
+        /// `metrics.json`.
+        #[arg(long)]
+        allow_missing: bool,
+    },
+    /// Show a run directory's progress: trials committed, missing and aborted per task, the
+    /// shards found with their progress, and the run's fingerprint.
+    Status {
+        /// The run directory.
+        dir: PathBuf,
+        /// Print the status as JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Work with the original EMMOE-100 benchmark's files.
     Emmoe {

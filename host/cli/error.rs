@@ -1,6 +1,6 @@
 //! How a command fails, and the exit status each failure gives.
 
-use homie::experiment::ExperimentError;
+use homie::experiment::{ExperimentError, RunDirError};
 
 /// How a command failed: bad input (exit status 2) or a failure while running (exit status 1).
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +33,8 @@ impl From<ExperimentError> for CliError {
             ExperimentError::Source(_)
             | ExperimentError::Plugin(_)
             | ExperimentError::NoTasks(_)
+            | ExperimentError::Refused(_)
+            | ExperimentError::RunDir(RunDirError::Busy { .. })
             | ExperimentError::Options(_) => CliError::Input(error.to_string()),
             ExperimentError::RunDir(_)
             | ExperimentError::Cache { .. }

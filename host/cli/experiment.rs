@@ -2,7 +2,7 @@
 
 use crate::error::CliError;
 use crate::progress::{Progress, trial_line};
-use homie::experiment::{Experiment, Silent};
+use homie::experiment::{Experiment, Shard, Silent, StartMode};
 use homie_metrics::render_table;
 use std::path::{Path, PathBuf};
 
@@ -10,12 +10,20 @@ use std::path::{Path, PathBuf};
 pub(crate) fn run(
     config: &Path,
     out: Option<PathBuf>,
+    start: StartMode,
+    shard: Option<&str>,
     quiet: bool,
     no_cache: bool,
 ) -> Result<String, CliError> {
     let mut experiment = Experiment::load(config)?;
     experiment.response_cache = !no_cache;
-    let directory = out.unwrap_or_else(|| experiment.default_directory());
+    experiment.start = start;
+    experiment.shard = shard
+        .map(|text| Shard::parse(text, |name| std::env::var(name).ok()))
+        .transpose()
+        .map_err(|e| CliError::Input(e.to_string()))?;
+    let run = out.unwrap_or_else(|| experiment.default_directory());
+    let directory = experiment.shard_directory(&run);
     let summary = experiment.run(&directory, &mut Progress::new(!quiet))?;
     let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
     let seconds = summary.seconds.max(1e-9);
@@ -27,9 +35,22 @@ pub(crate) fn run(
             experiment.llm_cache_dir().display()
         )
     });
+    if summary.trials.is_empty() && summary.resumed > 0 {
+        return Ok(format!(
+            "\n{}\n{cache}run directory: {}  (all {} trials were committed before; nothing to \
+             run)\n",
+            render_table(&summary.metrics),
+            summary.directory.display(),
+            summary.resumed
+        ));
+    }
+    let resumed = match summary.resumed {
+        0 => String::new(),
+        n => format!("{n} trials resumed, "),
+    };
     Ok(format!(
-        "\n{}\n{cache}run directory: {}  ({} trials in {:.1} s on {} workers: {:.1} trials/s, \
-         {:.0} physics steps/s)\n",
+        "\n{}\n{cache}run directory: {}  ({resumed}{} trials in {:.1} s on {} workers: {:.1} \
+         trials/s, {:.0} physics steps/s)\n",
         render_table(&summary.metrics),
         summary.directory.display(),
         summary.trials.len(),
@@ -71,6 +92,8 @@ pub(crate) fn play(
         .with_planner(homie_planners::interactive::NAME, Default::default())
         .with_trials(1)
         .with_workers(1);
+    // Each play replaces the last one.
+    experiment.start = StartMode::Overwrite;
     let directory = out.unwrap_or_else(|| experiment.config.output().join("play"));
     let summary = experiment.run(&directory, &mut Silent)?;
     let lines: Vec<String> = summary.trials.iter().map(trial_line).collect();

@@ -10,11 +10,13 @@ mod error;
 mod experiment;
 mod plugins;
 mod progress;
+mod shards;
 mod skills;
 
 use args::{Cli, Command, PluginsCommand, SkillsCommand};
 use clap::Parser;
 use error::CliError;
+use homie::experiment::StartMode;
 use tracing_subscriber::EnvFilter;
 
 fn main() {
@@ -45,9 +47,25 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
         Command::Run {
             config,
             out,
+            fresh,
+            overwrite,
+            shard,
             quiet,
             no_cache,
-        } => experiment::run(&config, out, quiet, no_cache),
+        } => {
+            let start = match (fresh, overwrite) {
+                (false, _) => StartMode::Resume,
+                (true, false) => StartMode::Fresh,
+                (true, true) => StartMode::Overwrite,
+            };
+            experiment::run(&config, out, start, shard.as_deref(), quiet, no_cache)
+        }
+        Command::Merge {
+            dirs,
+            out,
+            allow_missing,
+        } => shards::merge(&dirs, out, allow_missing),
+        Command::Status { dir, json } => shards::status(&dir, json),
         Command::Emmoe { command } => emmoe::emmoe(command),
         Command::Play { task, config, out } => experiment::play(task, &config, out),
         Command::Bench {

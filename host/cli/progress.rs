@@ -2,7 +2,7 @@
 
 use homie::experiment::{RunObserver, TrialReport};
 use homie_metrics::TrialScore;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 
 /// Progress on the terminal: a bar (when drawn) and one line per finished trial.
 pub(crate) struct Progress {
@@ -21,8 +21,18 @@ impl Progress {
         };
         bar.set_style(
             ProgressStyle::with_template(
-                "{bar:30} {pos}/{len} trials  {elapsed_precise} (eta {eta})  {msg}",
+                "{bar:30} {pos}/{len} trials, {left} to go{prefix}  {elapsed_precise} (eta {eta})  \
+                 {msg}",
             )
+            .map(|style| {
+                style.with_key(
+                    "left",
+                    |state: &ProgressState, w: &mut dyn std::fmt::Write| {
+                        let left = state.len().unwrap_or(0).saturating_sub(state.pos());
+                        let _ = write!(w, "{left}");
+                    },
+                )
+            })
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
         Progress {
@@ -33,8 +43,14 @@ impl Progress {
 }
 
 impl RunObserver for Progress {
-    fn started(&mut self, trials: usize) {
+    fn started(&mut self, trials: usize, committed: usize) {
         self.bar.set_length(trials as u64);
+        if committed > 0 {
+            self.bar
+                .set_prefix(format!(" ({committed} committed before this run started)"));
+            self.bar.set_position(committed as u64);
+            self.bar.reset_eta();
+        }
     }
 
     fn trial_finished(&mut self, report: &TrialReport) {

@@ -214,3 +214,39 @@ pub fn assert_all_succeed(summary: &homie::experiment::RunSummary) {
     }
     assert_eq!(summary.metrics.overall.sr, Some(1.0));
 }
+
+/// Every file of a run directory (relative path → bytes), but those no two runs share: the lock,
+/// `timings.json`, and the shards under `shards/`.
+pub fn run_files(root: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut found = BTreeMap::new();
+    let mut folders = vec![root.to_path_buf()];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).expect("lists the run directory") {
+            let path = entry.expect("entry").path();
+            let name = path.file_name().unwrap_or_default().to_string_lossy();
+            if path.is_dir() && name != "shards" {
+                folders.push(path);
+            } else if path.is_file() && name != ".lock" && name != "timings.json" {
+                let relative = path.strip_prefix(root).expect("inside").to_path_buf();
+                found.insert(relative, std::fs::read(&path).expect("reads"));
+            }
+        }
+    }
+    found
+}
+
+/// Asserts that two run directories hold the same files with the same bytes ([`run_files`]).
+pub fn assert_same_run_files(actual: &Path, expected: &Path) {
+    let (actual, expected) = (run_files(actual), run_files(expected));
+    assert_eq!(
+        actual.keys().collect::<Vec<_>>(),
+        expected.keys().collect::<Vec<_>>()
+    );
+    for (path, bytes) in &expected {
+        assert!(
+            actual.get(path) == Some(bytes),
+            "{} differs",
+            path.display()
+        );
+    }
+}

@@ -1,19 +1,28 @@
-//! Experiments: a configuration ([`config`]) run over its tasks and trials. The trials are
-//! scheduled over workers (`schedule.rs`), each committed into the run directory as it finishes
-//! ([`run_dir`], which also describes the layout), and the run is scored from the committed
-//! trials' records, which their journals carry. Progress goes to a [`RunObserver`].
+//! Experiments: a configuration ([`config`]) run over its tasks and trials. A run locks its
+//! directory, resumes the trials an earlier run of the same [`fingerprint`] committed there
+//! ([`resume`]), schedules the rest over workers (`schedule.rs`), commits each into the run
+//! directory as it finishes ([`run_dir`], which also describes the layout), and scores the run
+//! from the committed journals, read back. Progress goes to a [`RunObserver`].
 
 pub mod config;
+pub mod fingerprint;
 mod load;
-mod manifest;
+pub mod manifest;
+pub mod merge;
 pub mod observer;
+pub mod resume;
 pub mod run_dir;
 pub(crate) mod schedule;
+pub mod shard;
+pub mod status;
 
 pub use config::Config;
+pub use fingerprint::RunFingerprint;
 pub use load::{load_planner, load_skills};
 pub use observer::{RunObserver, Silent};
+pub use resume::StartMode;
 pub use run_dir::{RunDirError, RunDirectory};
+pub use shard::Shard;
 
 use crate::plugins::PluginError;
 use crate::plugins::spec::Fingerprint;
@@ -61,6 +70,9 @@ pub enum ExperimentError {
     /// No task matched.
     #[error("no tasks to run (check experiment.tasks and experiment.only in {0})")]
     NoTasks(PathBuf),
+    /// The run directory holds trials this run must not resume or replace.
+    #[error("{0}")]
+    Refused(String),
 }
 
 /// A loaded experiment, ready to run.
@@ -73,6 +85,11 @@ pub struct Experiment {
     /// Whether the `llm` planner answers from and records into the response cache (default on;
     /// `homie run --no-cache` turns it off).
     pub response_cache: bool,
+    /// What to do with the trials an earlier run committed into the run directory (default:
+    /// resume them).
+    pub start: StartMode,
+    /// The one shard of the (task, trial) pairs to run, or all of them (`None`, the default).
+    pub shard: Option<Shard>,
 }
 
 /// The seed of one trial, derived from the experiment seed, the task id and the trial index.
@@ -105,9 +122,15 @@ pub struct TrialReport {
 pub struct RunSummary {
     /// The run directory.
     pub directory: PathBuf,
-    /// Every trial, in task and trial order.
+    /// The trials this run ran, in task and trial order.
     pub trials: Vec<TrialReport>,
-    /// The metrics.
+    /// Trials an earlier run had committed, resumed without running them again.
+    pub resumed: usize,
+    /// Trials this run ran at once (0 when it ran none).
+    pub workers: usize,
+    /// The record of every trial, in task and trial order, read back from its journal.
+    pub records: Vec<TrialRecord>,
+    /// The metrics of every trial.
     pub metrics: MetricsReport,
     /// Wall-clock seconds.
     pub seconds: f64,
@@ -129,6 +152,11 @@ pub struct CacheCounts {
 #[derive(Debug, Serialize)]
 struct Timings {
     seconds: f64,
+    /// Trials run at once (each worker with its own planner and skills).
+    workers: usize,
+    /// Trials committed by an earlier run (not timed here).
+    #[serde(skip_serializing_if = "is_zero")]
+    resumed: usize,
     trials: Vec<TrialTiming>,
     physics_steps: u64,
     physics_seconds: f64,
@@ -152,6 +180,8 @@ impl Timings {
         let reports = &summary.trials;
         Timings {
             seconds: summary.seconds,
+            workers: summary.workers,
+            resumed: summary.resumed,
             trials: reports
                 .iter()
                 .map(|r| TrialTiming {
@@ -185,6 +215,8 @@ impl Experiment {
             config,
             tasks: tasks.into_iter().map(Arc::new).collect(),
             response_cache: true,
+            start: StartMode::default(),
+            shard: None,
         })
     }
 
@@ -208,7 +240,8 @@ impl Experiment {
         self.config.output().join(self.config.name())
     }
 
-    /// The specs of every trial of every task, in task and trial order.
+    /// The specs of every trial of every task, in task and trial order; of the experiment's
+    /// [`shard`](Experiment::shard) only, when it has one.
     pub fn trial_specs(&self) -> Vec<TrialSpec> {
         let (trials, seed) = (self.config.trials(), self.config.seed());
         self.tasks
@@ -222,11 +255,25 @@ impl Experiment {
                     settings: self.config.settings().clone(),
                 })
             })
+            .enumerate()
+            .filter(|(position, _)| self.shard.is_none_or(|s| s.holds(*position)))
+            .map(|(_, spec)| spec)
             .collect()
     }
 
+    /// The run directory of the experiment's shard within the run directory `run`:
+    /// `<run>/shards/K-of-N/`, or `run` itself when the experiment is not sharded.
+    pub fn shard_directory(&self, run: &Path) -> PathBuf {
+        match self.shard {
+            Some(shard) => run.join("shards").join(shard.folder()),
+            None => run.to_path_buf(),
+        }
+    }
+
     /// Runs every trial of every task into the run directory `directory`, telling `observer`
-    /// how it goes, then scores the run and writes the scores.
+    /// how it goes, then scores the run from the committed journals and writes the scores.
+    /// Trials an earlier run of the same fingerprint committed there are kept, not run again
+    /// ([`Experiment::start`] says otherwise).
     pub fn run(
         &self,
         directory: &Path,
@@ -234,42 +281,64 @@ impl Experiment {
     ) -> Result<RunSummary, ExperimentError> {
         let started = Instant::now();
         let specs = self.trial_specs();
-        let llm_cache = self.llm_cache()?;
-        let workers = self.load_workers(specs.len(), llm_cache.as_ref())?;
         let run = RunDirectory::create(directory)?;
-        self.write_setup(&run, &workers)?;
-        observer.started(specs.len());
-        let mut slots: Vec<Option<TrialReport>> = vec![None; specs.len()];
-        let outcome = schedule::run_all(
-            &specs,
-            workers,
-            |spec, output| Ok(run.commit_trial(&spec.task.id, spec.trial, output)?),
-            |finished: Finished<TrialOutput>| {
-                let report = report_of(&finished);
-                observer.trial_finished(&report);
-                if let Some(slot) = slots.get_mut(finished.index) {
-                    *slot = Some(report);
-                }
-            },
-        );
+        let _lock = run.lock()?;
+        let config = self.resolved_config(&run)?;
+        let fingerprint = RunFingerprint::of(self, &config);
+        let setup = resume::Setup {
+            fingerprint: &fingerprint,
+            config: &config,
+            shard: self.shard,
+        };
+        let committed = resume::prepare(&run, &specs, &setup, self.start)?;
+        let pending: Vec<TrialSpec> = specs
+            .iter()
+            .zip(&committed)
+            .filter(|(_, record)| record.is_none())
+            .map(|(spec, _)| spec.clone())
+            .collect();
+        let resumed = specs.len() - pending.len();
+        let llm_cache = self.llm_cache()?;
+        observer.started(specs.len(), resumed);
+        let mut worker_count = 0;
+        let trials = if pending.is_empty() && resumed > 0 {
+            Ok(Vec::new())
+        } else {
+            let workers = self.load_workers(pending.len(), llm_cache.as_ref())?;
+            worker_count = workers.len();
+            self.write_setup(&run, &config, fingerprint, &workers)?;
+            run_pending(&run, &pending, workers, observer)
+        };
         observer.finished();
-        outcome?;
-        let trials: Vec<TrialReport> = slots.into_iter().flatten().collect();
-        let records: Vec<TrialRecord> = trials.iter().map(|r| r.record.clone()).collect();
+        let records = committed_records(&run, &specs)?;
         let summary = RunSummary {
             directory: directory.to_path_buf(),
             metrics: score(&records),
-            trials,
+            trials: trials?,
+            resumed,
+            workers: worker_count,
+            records,
             seconds: started.elapsed().as_secs_f64(),
             llm_cache: llm_cache.map(|cache| CacheCounts {
                 hits: cache.hits(),
                 misses: cache.misses(),
             }),
         };
-        run.write_json("trials.json", &records)?;
+        run.write_json("trials.json", &summary.records)?;
         run.write_json("metrics.json", &summary.metrics)?;
         run.write_json("timings.json", &Timings::of(&summary))?;
         Ok(summary)
+    }
+
+    /// The resolved configuration as `config.toml` holds it.
+    fn resolved_config(&self, run: &RunDirectory) -> Result<String, ExperimentError> {
+        Ok(self
+            .config
+            .resolved_toml()
+            .map_err(|e| RunDirError::Encode {
+                path: run.root().join("config.toml"),
+                message: e.to_string(),
+            })?)
     }
 
     /// One planner and skill set per worker, as many workers as [`Experiment::workers`] says
@@ -290,21 +359,21 @@ impl Experiment {
             .collect()
     }
 
-    /// Writes the resolved configuration and the manifest.
-    fn write_setup(&self, run: &RunDirectory, workers: &[Worker]) -> Result<(), ExperimentError> {
-        let config = self
-            .config
-            .resolved_toml()
-            .map_err(|e| RunDirError::Encode {
-                path: run.root().join("config.toml"),
-                message: e.to_string(),
-            })?;
-        run.write_config(&config)?;
+    /// Writes the resolved configuration and the manifest with the run's fingerprint.
+    fn write_setup(
+        &self,
+        run: &RunDirectory,
+        config: &str,
+        fingerprint: RunFingerprint,
+        workers: &[Worker],
+    ) -> Result<(), ExperimentError> {
+        run.write_config(config)?;
         let skills = workers
             .first()
             .map(|w| w.skills.models().into_iter().map(|m| m.name).collect())
             .unwrap_or_default();
-        run.write_json("manifest.json", &Manifest::of(self, skills, workers.len()))?;
+        let manifest = Manifest::of(self, skills, fingerprint);
+        run.write_json("manifest.json", &manifest)?;
         Ok(())
     }
 
@@ -332,6 +401,52 @@ impl Experiment {
             .map(|spec| spec.fingerprint())
             .collect()
     }
+}
+
+/// Runs the trials `pending` on `workers`, committing each into `run`; returns their reports
+/// in spec order.
+fn run_pending(
+    run: &RunDirectory,
+    pending: &[TrialSpec],
+    workers: Vec<Worker>,
+    observer: &mut dyn RunObserver,
+) -> Result<Vec<TrialReport>, ExperimentError> {
+    let mut slots: Vec<Option<TrialReport>> = vec![None; pending.len()];
+    schedule::run_all(
+        pending,
+        workers,
+        |spec, output| Ok(run.commit_trial(&spec.task.id, spec.trial, output)?),
+        |finished: Finished<TrialOutput>| {
+            let report = report_of(&finished);
+            observer.trial_finished(&report);
+            if let Some(slot) = slots.get_mut(finished.index) {
+                *slot = Some(report);
+            }
+        },
+    )?;
+    Ok(slots.into_iter().flatten().collect())
+}
+
+/// The record of every trial of `specs`, read back from its committed journal.
+fn committed_records(
+    run: &RunDirectory,
+    specs: &[TrialSpec],
+) -> Result<Vec<TrialRecord>, ExperimentError> {
+    specs
+        .iter()
+        .map(|spec| {
+            resume::read_record(run, spec)?.ok_or_else(|| {
+                ExperimentError::Worker(format!(
+                    "the journal {} is missing or unreadable after its commit",
+                    run.journal_path(&spec.task.id, spec.trial).display()
+                ))
+            })
+        })
+        .collect()
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// The report of a finished trial.

@@ -7,9 +7,10 @@ use super::TrialReport;
 /// Told about a run's progress, always from the thread that called
 /// [`super::Experiment::run`].
 pub trait RunObserver {
-    /// The run is about to start `trials` trials.
-    fn started(&mut self, trials: usize) {
-        let _ = trials;
+    /// The run of `trials` trials is about to start, `committed` of them committed by an
+    /// earlier run (they are not run again, nor reported).
+    fn started(&mut self, trials: usize, committed: usize) {
+        let _ = (trials, committed);
     }
 
     /// A trial finished and is committed.

@@ -8,6 +8,7 @@
 //! <run>/trials.json                 the scored record of every trial
 //! <run>/metrics.json                the metrics report
 //! <run>/timings.json                wall-clock and physics figures (not in the journals)
+//! <run>/.lock                       the running run's pid, under its advisory lock
 //! ```
 //!
 //! A skill benchmark's run (`homie skills bench`) has the same `config.toml`, then:
@@ -21,7 +22,8 @@
 //! Every file is written whole: into a temporary file beside it (`<name>.tmp`), flushed to disk,
 //! renamed into place, and the directory flushed, so after a crash a file is either complete or
 //! absent. A trial is committed by [`RunDirectory::commit_trial`]: its pictures first, its
-//! journal last, so a trial whose journal is there is wholly there.
+//! journal last, so a trial whose journal is there is wholly there. A resumed run removes the
+//! temporary files a killed one left and the pictures of trials whose journal never came.
 
 use crate::journal::{self, JournalError};
 use crate::trial::TrialOutput;
@@ -41,6 +43,19 @@ pub enum RunDirError {
         /// The cause.
         source: std::io::Error,
     },
+    /// Another run holds the directory.
+    #[error(
+        "{} is in use by another homie run{}; wait for it to finish or choose another \
+         directory with --out",
+        path.display(),
+        pid.map_or(String::new(), |pid| format!(" (pid {pid})"))
+    )]
+    Busy {
+        /// The run directory.
+        path: PathBuf,
+        /// The other run's process id, when its lock file says.
+        pid: Option<u32>,
+    },
     /// A file's contents could not be encoded.
     #[error("cannot encode {}: {message}", path.display())]
     Encode {
@@ -53,6 +68,26 @@ pub enum RunDirError {
 
 /// The suffix of the temporary files a write goes through.
 pub const TEMPORARY_SUFFIX: &str = ".tmp";
+
+/// The file a run locks while it writes into its directory (`<run>/.lock`, holding its pid).
+/// The lock is the operating system's advisory lock on the open file, so it ends with the
+/// process however that ends; the file stays (removing it would let two runs lock two files).
+pub const LOCK_FILE: &str = ".lock";
+
+/// The result files of a run beside its journals and pictures.
+const RESULT_FILES: [&str; 5] = [
+    "config.toml",
+    "manifest.json",
+    "trials.json",
+    "metrics.json",
+    "timings.json",
+];
+
+/// A run's hold on its directory: while it lives, no other run can write there.
+#[derive(Debug)]
+pub struct RunLock {
+    _file: File,
+}
 
 /// A run directory, created and ready for writing.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -69,6 +104,13 @@ impl RunDirectory {
         let journals = directory.journals();
         std::fs::create_dir_all(&journals).map_err(io_error(&journals))?;
         Ok(directory)
+    }
+
+    /// The run directory at `root`, for reading: nothing is created.
+    pub fn at(root: &Path) -> RunDirectory {
+        RunDirectory {
+            root: root.to_path_buf(),
+        }
     }
 
     /// The directory itself.
@@ -91,6 +133,107 @@ impl RunDirectory {
         self.root
             .join("images")
             .join(format!("{task}-{}", trial + 1))
+    }
+
+    /// Takes the directory's lock, or says which process holds it
+    /// ([`RunDirError::Busy`]).
+    pub fn lock(&self) -> Result<RunLock, RunDirError> {
+        let path = self.root.join(LOCK_FILE);
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(io_error(&path))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let pid = std::fs::read_to_string(&path)
+                    .ok()
+                    .and_then(|text| text.trim().parse().ok());
+                return Err(RunDirError::Busy {
+                    path: self.root.clone(),
+                    pid,
+                });
+            }
+            Err(std::fs::TryLockError::Error(source)) => {
+                return Err(RunDirError::Io { path, source });
+            }
+        }
+        file.set_len(0)
+            .and_then(|()| writeln!(file, "{}", std::process::id()))
+            .and_then(|()| file.sync_all())
+            .map_err(io_error(&path))?;
+        Ok(RunLock { _file: file })
+    }
+
+    /// Removes the temporary files a killed run left (`*.tmp` in the directory, its journals
+    /// and its picture folders); returns how many.
+    pub fn remove_temporaries(&self) -> Result<usize, RunDirError> {
+        let mut folders = vec![self.root.clone(), self.journals()];
+        folders.extend(self.picture_folders()?);
+        let mut removed = 0;
+        for folder in folders {
+            for path in entries(&folder)? {
+                let temporary = path
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().ends_with(TEMPORARY_SUFFIX));
+                if temporary && path.is_file() {
+                    std::fs::remove_file(&path).map_err(io_error(&path))?;
+                    removed += 1;
+                }
+            }
+        }
+        Ok(removed)
+    }
+
+    /// The names of the committed journals (`<task>-<n>.jsonl`).
+    pub fn journal_names(&self) -> Result<Vec<String>, RunDirError> {
+        let mut names: Vec<String> = entries(&self.journals())?
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+            .filter(|n| n.ends_with(".jsonl"))
+            .collect();
+        names.sort();
+        Ok(names)
+    }
+
+    /// The text of `name` in the directory, `None` when it is absent.
+    pub fn read_text(&self, name: &str) -> Result<Option<String>, RunDirError> {
+        let path = self.root.join(name);
+        match std::fs::read_to_string(&path) {
+            Ok(text) => Ok(Some(text)),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(source) => Err(RunDirError::Io { path, source }),
+        }
+    }
+
+    /// Removes what a trial committed or half committed: its journal, then its pictures.
+    pub fn remove_trial(&self, task: &str, trial: u32) -> Result<(), RunDirError> {
+        remove_if_present(&self.journal_path(task, trial))?;
+        remove_if_present(&self.images_path(task, trial))
+    }
+
+    /// Removes every result of an earlier run: journals, pictures and result files (the lock
+    /// and anything else the directory holds stay).
+    pub fn remove_results(&self) -> Result<(), RunDirError> {
+        for path in entries(&self.journals())? {
+            remove_if_present(&path)?;
+        }
+        remove_if_present(&self.root.join("images"))?;
+        for name in RESULT_FILES {
+            remove_if_present(&self.root.join(name))?;
+        }
+        Ok(())
+    }
+
+    /// The folders under `images/`.
+    fn picture_folders(&self) -> Result<Vec<PathBuf>, RunDirError> {
+        Ok(entries(&self.root.join("images"))?
+            .into_iter()
+            .filter(|p| p.is_dir())
+            .collect())
     }
 
     /// Writes the resolved configuration, `config.toml`.
@@ -141,10 +284,123 @@ impl RunDirectory {
     }
 }
 
+impl RunDirectory {
+    /// Brings in a trial of `task` committed in another run directory: its pictures (the files
+    /// of the folder `pictures`, if it exists), then its journal `journal`. Each file is hard
+    /// linked (committed files are never written again, so the two directories may share
+    /// them), or copied where the two are on different file systems. Nothing is synced: call
+    /// [`RunDirectory::sync_tree`] once every trial is in.
+    pub fn link_trial(
+        &self,
+        task: &str,
+        trial: u32,
+        journal: &Path,
+        pictures: &Path,
+    ) -> Result<(), RunDirError> {
+        let files = entries(pictures)?;
+        if !files.is_empty() {
+            let folder = self.images_path(task, trial);
+            create_folder(&folder)?;
+            for file in &files {
+                link_or_copy(file, &folder.join(file.file_name().unwrap_or_default()))?;
+            }
+        }
+        link_or_copy(journal, &self.journal_path(task, trial))
+    }
+
+    /// Flushes to disk everything [`RunDirectory::link_trial`] brought in: on Linux with one
+    /// `syncfs` of the file system holding the directory, elsewhere folder by folder (the
+    /// journals', the pictures' and the directory itself).
+    pub fn sync_tree(&self) -> Result<(), RunDirError> {
+        #[cfg(target_os = "linux")]
+        {
+            let root = File::open(&self.root).map_err(io_error(&self.root))?;
+            rustix::fs::syncfs(&root).map_err(|e| RunDirError::Io {
+                path: self.root.clone(),
+                source: e.into(),
+            })
+        }
+        #[cfg(not(target_os = "linux"))]
+        {
+            let mut folders = self.picture_folders()?;
+            folders.extend([self.root.join("images"), self.journals(), self.root.clone()]);
+            for folder in folders.iter().filter(|f| f.is_dir()) {
+                File::open(folder)
+                    .and_then(|dir| dir.sync_all())
+                    .map_err(io_error(folder))?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Creates `folder` (and its parents, when they are missing too); one that exists is fine.
+fn create_folder(folder: &Path) -> Result<(), RunDirError> {
+    match std::fs::create_dir(folder) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            std::fs::create_dir_all(folder).map_err(io_error(folder))
+        }
+        Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => Err(RunDirError::Io {
+            path: folder.to_path_buf(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Hard links `from` as `to` (replacing a `to` already there), or copies it (synced) where a
+/// link cannot be made.
+fn link_or_copy(from: &Path, to: &Path) -> Result<(), RunDirError> {
+    match std::fs::hard_link(from, to) {
+        Ok(()) => return Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            remove_if_present(to)?;
+            if std::fs::hard_link(from, to).is_ok() {
+                return Ok(());
+            }
+        }
+        Err(_) => {}
+    }
+    std::fs::copy(from, to).map_err(io_error(to))?;
+    File::open(to)
+        .and_then(|file| file.sync_all())
+        .map_err(io_error(to))
+}
+
 fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RunDirError + '_ {
     move |source| RunDirError::Io {
         path: path.to_path_buf(),
         source,
+    }
+}
+
+/// The entries of a folder (none when it is absent).
+fn entries(folder: &Path) -> Result<Vec<PathBuf>, RunDirError> {
+    match std::fs::read_dir(folder) {
+        Ok(listing) => listing
+            .map(|entry| entry.map(|e| e.path()).map_err(io_error(folder)))
+            .collect(),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
+        Err(source) => Err(RunDirError::Io {
+            path: folder.to_path_buf(),
+            source,
+        }),
+    }
+}
+
+/// Removes a file or a folder with its contents, if it is there.
+fn remove_if_present(path: &Path) -> Result<(), RunDirError> {
+    let removed = if path.is_dir() {
+        std::fs::remove_dir_all(path)
+    } else {
+        std::fs::remove_file(path)
+    };
+    match removed {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(RunDirError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        }),
+        _ => Ok(()),
     }
 }
 
@@ -190,6 +446,42 @@ mod tests {
             run.journal_path("t001", 0),
             dir.path().join("run/journals/t001-1.jsonl")
         );
+    }
+
+    #[test]
+    fn a_locked_directory_names_the_process_holding_it_until_it_lets_go() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let run = RunDirectory::create(dir.path()).expect("creates");
+        let held = run.lock().expect("locks");
+        match run.lock() {
+            Err(RunDirError::Busy { pid, .. }) => assert_eq!(pid, Some(std::process::id())),
+            other => panic!("{other:?}"),
+        }
+        drop(held);
+        run.lock().expect("locks again once let go");
+    }
+
+    #[test]
+    fn temporaries_are_removed_and_results_cleared_but_nothing_else() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let run = RunDirectory::create(dir.path()).expect("creates");
+        let pictures = run.images_path("t001", 0);
+        std::fs::create_dir_all(&pictures).expect("mkdir");
+        for path in [
+            run.root().join("metrics.json.tmp"),
+            run.journals().join("t001-1.jsonl.tmp"),
+            pictures.join("top-down.png.tmp"),
+        ] {
+            std::fs::write(path, "half").expect("writes");
+        }
+        std::fs::write(run.journal_path("t001", 1), "{}").expect("writes");
+        std::fs::write(run.root().join("notes.txt"), "mine").expect("writes");
+        assert_eq!(run.remove_temporaries().expect("removes"), 3);
+        assert_eq!(run.journal_names().expect("lists"), ["t001-2.jsonl"]);
+        run.remove_results().expect("clears");
+        assert!(run.journal_names().expect("lists").is_empty());
+        assert!(!run.root().join("images").exists());
+        assert!(run.root().join("notes.txt").is_file());
     }
 
     #[test]

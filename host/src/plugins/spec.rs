@@ -359,7 +359,7 @@ impl PluginSpec {
         };
         Fingerprint {
             name: self.name.clone(),
-            transport: self.transport.kind(),
+            transport: self.transport.kind().to_string(),
             command: match &self.transport {
                 Transport::Process { command, args, .. } => {
                     std::iter::once(command.display().to_string())
@@ -389,24 +389,24 @@ fn plugin_of<C: Channel + 'static>(remote: Remote<C>) -> Plugin {
 }
 
 /// A plugin's code as recorded in a run's `manifest.json`.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct Fingerprint {
     /// The configuration entry.
     pub name: String,
     /// `process`, `native` or `wasm`.
-    pub transport: &'static str,
+    pub transport: String,
     /// Command line (process plugins).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub command: Vec<String>,
     /// The manifest file, when the entry names one.
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub manifest: Option<String>,
     /// The plugin's files with their sha256 (`None` when unreadable).
     pub files: Vec<FileHash>,
 }
 
 /// A file and its sha256.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct FileHash {
     /// The path.
     pub path: String,

@@ -45,13 +45,16 @@ pub fn solve(
         config,
         tasks,
         response_cache: true,
+        // A scratch run: whatever an earlier check left there is replaced.
+        start: crate::experiment::StartMode::Overwrite,
+        shard: None,
     };
     let summary = experiment.run(directory, observer)?;
     let mut tally: BTreeMap<&str, (u32, u32)> = BTreeMap::new();
-    for trial in &summary.trials {
-        let entry = tally.entry(trial.record.task_id.as_str()).or_default();
+    for record in &summary.records {
+        let entry = tally.entry(record.task_id.as_str()).or_default();
         entry.1 += 1;
-        if TrialScore::of(&trial.record).success {
+        if TrialScore::of(record).success {
             entry.0 += 1;
         }
     }

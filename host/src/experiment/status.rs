@@ -1,0 +1,156 @@
+//! A run directory's status: which (task, trial) pairs are committed, in the directory itself or
+//! in its shards, which are missing, and which were aborted (the planner or a skill failed
+//! before the trial could be played out); read from the manifests and the committed journals.
+
+use super::manifest::Manifest;
+use super::merge::{MergeError, find_shards};
+use super::run_dir::RunDirectory;
+use super::shard::Shard;
+use crate::journal::{self, JournalLine};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The status of a run directory.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunStatus {
+    /// The run directory.
+    pub directory: PathBuf,
+    /// The sha256 of the run's fingerprint.
+    pub fingerprint: String,
+    /// Trials the experiment has.
+    pub trials: usize,
+    /// Trials committed, in the directory or in a shard.
+    pub done: usize,
+    /// Per task, in run order.
+    pub tasks: Vec<TaskStatus>,
+    /// The shards found under `shards/`, by shard number.
+    pub shards: Vec<ShardStatus>,
+}
+
+/// The trials of one task.
+#[derive(Debug, Clone, Serialize)]
+pub struct TaskStatus {
+    /// The task's id.
+    pub id: String,
+    /// Trials committed.
+    pub done: u32,
+    /// Trials per task.
+    pub trials: u32,
+    /// The trials (from 1) not committed anywhere.
+    pub missing: Vec<u32>,
+    /// The committed trials (from 1) that were aborted, with why.
+    pub aborted: Vec<(u32, String)>,
+}
+
+/// One shard's progress.
+#[derive(Debug, Clone, Serialize)]
+pub struct ShardStatus {
+    /// Its directory.
+    pub directory: PathBuf,
+    /// Which shard it is, when its manifest says.
+    pub shard: Option<Shard>,
+    /// Its trials committed.
+    pub done: usize,
+    /// Its trials.
+    pub trials: usize,
+}
+
+/// The status of the run directory `run`: its own manifest's experiment (or its first
+/// shard's), with the trials committed there and in every shard.
+pub fn status(run: &Path) -> Result<RunStatus, MergeError> {
+    let shard_dirs = find_shards(run).unwrap_or_default();
+    let own = run.join("manifest.json");
+    let manifest_path = if own.is_file() {
+        own
+    } else {
+        let first = shard_dirs
+            .first()
+            .ok_or_else(|| MergeError::NoShards(run.to_path_buf()))?;
+        first.join("manifest.json")
+    };
+    let manifest = read_manifest(&manifest_path)?;
+    let mut committed: BTreeMap<String, Option<String>> = committed_in(run)?;
+    let mut shards = Vec::new();
+    for directory in shard_dirs {
+        let found = committed_in(&directory)?;
+        let shard = read_manifest(&directory.join("manifest.json"))?.shard;
+        let trials = shard.map_or(total(&manifest), |s| {
+            (0..total(&manifest)).filter(|&p| s.holds(p)).count()
+        });
+        shards.push(ShardStatus {
+            directory,
+            shard,
+            done: found.len(),
+            trials,
+        });
+        committed.extend(found);
+    }
+    let tasks: Vec<TaskStatus> = manifest
+        .tasks
+        .iter()
+        .map(|task| task_status(&task.id, manifest.trials_per_task, &committed))
+        .collect();
+    Ok(RunStatus {
+        directory: run.to_path_buf(),
+        fingerprint: manifest.fingerprint.sha256.clone(),
+        trials: total(&manifest),
+        done: tasks.iter().map(|t| t.done as usize).sum(),
+        tasks,
+        shards,
+    })
+}
+
+/// Trials the manifest's experiment has.
+fn total(manifest: &Manifest) -> usize {
+    manifest.tasks.len() * manifest.trials_per_task as usize
+}
+
+/// The status of task `id` with `trials` trials, given the committed journals by name.
+fn task_status(id: &str, trials: u32, committed: &BTreeMap<String, Option<String>>) -> TaskStatus {
+    let mut status = TaskStatus {
+        id: id.to_string(),
+        done: 0,
+        trials,
+        missing: Vec::new(),
+        aborted: Vec::new(),
+    };
+    for trial in 1..=trials {
+        match committed.get(&format!("{id}-{trial}.jsonl")) {
+            Some(aborted) => {
+                status.done += 1;
+                if let Some(reason) = aborted {
+                    status.aborted.push((trial, reason.clone()));
+                }
+            }
+            None => status.missing.push(trial),
+        }
+    }
+    status
+}
+
+fn read_manifest(path: &Path) -> Result<Manifest, MergeError> {
+    let unreadable = |message: String| MergeError::Unreadable {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| unreadable(format!("not a manifest homie wrote: {e}")))
+}
+
+/// The committed journals of a run directory by name, each with why it was aborted, if it was.
+fn committed_in(directory: &Path) -> Result<BTreeMap<String, Option<String>>, MergeError> {
+    let run = RunDirectory::at(directory);
+    let mut found = BTreeMap::new();
+    for name in run.journal_names()? {
+        let text = std::fs::read_to_string(run.journals().join(&name)).unwrap_or_default();
+        let aborted = journal::from_text(&text).ok().and_then(|lines| {
+            lines.into_iter().find_map(|line| match line {
+                JournalLine::End { record, .. } => record.aborted,
+                _ => None,
+            })
+        });
+        found.insert(name, aborted);
+    }
+    Ok(found)
+}
