@@ -107,8 +107,8 @@ fn killed_twenty_times(
             .stderr(Stdio::null())
             .spawn()
             .expect("homie starts");
-        // Within a quarter of the whole run's time: each try gets a little further.
-        std::thread::sleep(Duration::from_millis(moments.next_below(span / 4)));
+        // Within a third of the whole run's time: each try gets a little further.
+        std::thread::sleep(Duration::from_millis(moments.next_below(span / 3)));
         let _ = child.kill();
         let _ = child.wait();
         // A journal once committed is never written again: the trial is not run twice.
@@ -153,10 +153,10 @@ fn a_run_killed_at_twenty_moments_resumes_to_the_bytes_of_an_uninterrupted_one()
 #[test]
 fn a_shard_killed_at_twenty_moments_resumes_to_the_bytes_of_an_uninterrupted_one() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let config = config(dir.path(), &suite_tasks(), 9, 2025);
+    let config = config(dir.path(), &suite_tasks(), 18, 2025);
     let (whole, killed) = (dir.path().join("whole"), dir.path().join("killed"));
     let shard = |run: &Path| run.join("shards/2-of-3");
-    killed_twenty_times(&config, (&whole, &killed), &["--shard", "2/3"], shard, 6);
+    killed_twenty_times(&config, (&whole, &killed), &["--shard", "2/3"], shard, 12);
 }
 
 #[test]
@@ -175,6 +175,15 @@ fn resuming_with_another_setup_is_refused_naming_what_differs() {
     std::fs::write(tasks.join("apartment.toml"), &text).expect("copies the task file");
     let config = config(dir.path(), &tasks, 1, 2025);
     assert!(run(&config, &[]).status.success());
+    // The same setup from another working directory resumes: files are named from the
+    // configuration's folder.
+    let again = homie()
+        .args(["run", "config.toml", "--quiet"])
+        .current_dir(dir.path())
+        .output()
+        .expect("homie runs");
+    assert!(again.status.success(), "{again:?}");
+    assert!(String::from_utf8_lossy(&again.stdout).contains("nothing to run"));
 
     let reseeded = self::config(dir.path(), &tasks, 1, 7);
     let out = run(&reseeded, &[]);
@@ -292,8 +301,8 @@ fn resuming_after_a_plugin_changed_is_refused_naming_the_plugin() {
     std::fs::write(&script, text).expect("changes the plugin");
     match load().run(&run, &mut homie::experiment::Silent) {
         Err(homie::experiment::ExperimentError::Refused(message)) => {
-            let expected = format!("plugin `py`: file {} changed", script.display());
-            assert!(message.contains(&expected), "{message}");
+            let expected = "plugin `py`: file plugins/examples/keypath_planner.py changed";
+            assert!(message.contains(expected), "{message}");
         }
         other => panic!("{:?}", other.map(|s| s.records.len())),
     }

@@ -95,6 +95,19 @@ fn a_merge_lists_every_missing_trial_and_refuses_conflicts_and_other_setups() {
     // Shard 3 of 3 (t003 and t006) never ran.
     let shards = merge::find_shards(&run).expect("finds the shards");
     assert_eq!(shards, [first.clone(), second.clone()]);
+    // A shard still running is not merged.
+    let running = homie::experiment::RunDirectory::at(&second)
+        .lock()
+        .expect("locks");
+    let busy = merge::merge(&shards, &run, true).expect_err("a shard is running");
+    assert!(
+        matches!(
+            busy,
+            MergeError::RunDir(homie::experiment::RunDirError::Busy { .. })
+        ),
+        "{busy}"
+    );
+    drop(running);
     match merge::merge(&shards, &run, false) {
         Err(MergeError::Missing { missing, total }) => {
             assert_eq!(missing, ["t003 trial 1", "t006 trial 1"]);
@@ -184,6 +197,15 @@ fn the_cli_takes_the_shard_from_the_scheduler_and_reports_status() {
     assert_eq!(
         status["shards"][0]["shard"],
         serde_json::json!({"index": 2, "count": 2})
+    );
+
+    // A shard's own directory counts its own trials.
+    let shard_dir = run.join("shards/2-of-2").display().to_string();
+    let own = homie(&["status", &shard_dir, "--json"], None);
+    let own: serde_json::Value = serde_json::from_slice(&own.stdout).expect("json");
+    assert_eq!(
+        (own["trials"].clone(), own["done"].clone()),
+        (3.into(), 3.into())
     );
 
     let merged = homie(&["merge", &out], None);

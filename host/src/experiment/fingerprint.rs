@@ -13,6 +13,7 @@ use crate::plugins::spec::FileHash;
 use homie_plugin_api::digest::sha256_hex;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
 
 /// The configuration fields left out of the fingerprint: they change no trial's bytes.
 pub const UNFINGERPRINTED_FIELDS: [(&str, &str); 2] =
@@ -34,25 +35,44 @@ pub struct RunFingerprint {
 }
 
 impl RunFingerprint {
-    /// The fingerprint of `experiment`, whose resolved configuration is `config` (TOML).
+    /// The fingerprint of `experiment`, whose resolved configuration is `config` (TOML). Files
+    /// are named relative to the configuration file's folder where they lie under it, so the
+    /// same setup run from another working directory has the same fingerprint.
     pub fn of(experiment: &Experiment, config: &str) -> RunFingerprint {
-        let paths: BTreeSet<String> = experiment
+        let base = experiment
+            .config
+            .path()
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        let base = base.canonicalize().unwrap_or_else(|_| base.to_path_buf());
+        let paths: BTreeMap<String, PathBuf> = experiment
             .tasks
             .iter()
             .flat_map(|t| [t.file.clone(), t.scene.file.clone()])
-            .map(|p| p.display().to_string())
+            .map(|p| (relative_name(&base, &p), p))
             .collect();
         let files = paths
             .into_iter()
-            .map(|path| FileHash {
-                sha256: file_sha256(std::path::Path::new(&path)).ok(),
+            .map(|(path, file)| FileHash {
+                sha256: file_sha256(&file).ok(),
                 path,
             })
             .collect();
         let plugins = experiment
             .used_plugins()
             .into_iter()
-            .map(|p| (p.name, p.files))
+            .map(|p| {
+                let files = p
+                    .files
+                    .into_iter()
+                    .map(|f| FileHash {
+                        path: relative_name(&base, Path::new(&f.path)),
+                        sha256: f.sha256,
+                    })
+                    .collect();
+                (p.name, files)
+            })
             .collect();
         let mut fingerprint = RunFingerprint {
             sha256: String::new(),
@@ -112,6 +132,15 @@ impl RunFingerprint {
         }
         found
     }
+}
+
+/// `path` relative to the folder `base` (canonical) when it lies under it, else canonical.
+fn relative_name(base: &Path, path: &Path) -> String {
+    let path = path.canonicalize().unwrap_or_else(|_| path.to_path_buf());
+    path.strip_prefix(base)
+        .unwrap_or(&path)
+        .display()
+        .to_string()
 }
 
 /// The resolved configuration without [`UNFINGERPRINTED_FIELDS`], re-serialized.

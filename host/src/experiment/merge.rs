@@ -3,8 +3,8 @@
 //! written (its journals, pictures, `config.toml`, `manifest.json`, `trials.json` and
 //! `metrics.json`; `timings.json` lists the shards' figures).
 //!
-//! Every shard must carry the same fingerprint; a (task, trial) pair found twice must have the
-//! same journal bytes; a pair found in no shard is missing, and missing pairs are refused unless
+//! No shard may be running (each one's lock is taken); every shard must carry the same
+//! fingerprint; a (task, trial) pair found twice must have the same journal bytes; a pair found in no shard is missing, and missing pairs are refused unless
 //! allowed, in which case `metrics.json` lists them. Scores come from the records the committed
 //! journals carry.
 
@@ -125,6 +125,11 @@ pub fn merge(
     let dirs: Vec<ShardDir> = shards
         .iter()
         .map(|p| read_shard(p))
+        .collect::<Result<_, _>>()?;
+    // No shard may run while it is merged: each one's lock is held to the end.
+    let _locks: Vec<_> = shards
+        .iter()
+        .map(|p| RunDirectory::at(p).lock())
         .collect::<Result<_, _>>()?;
     let first = dirs
         .first()

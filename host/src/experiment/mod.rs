@@ -310,11 +310,13 @@ impl Experiment {
             run_pending(&run, &pending, workers, observer)
         };
         observer.finished();
+        // A failed commit is the error to report, not the journals it left missing.
+        let trials = trials?;
         let records = committed_records(&run, &specs)?;
         let summary = RunSummary {
             directory: directory.to_path_buf(),
             metrics: score(&records),
-            trials: trials?,
+            trials,
             resumed,
             workers: worker_count,
             records,

@@ -18,7 +18,7 @@ pub struct RunStatus {
     pub directory: PathBuf,
     /// The sha256 of the run's fingerprint.
     pub fingerprint: String,
-    /// Trials the experiment has.
+    /// Trials the experiment has (the shard has, for a shard's own directory).
     pub trials: usize,
     /// Trials committed, in the directory or in a shard.
     pub done: usize,
@@ -35,7 +35,7 @@ pub struct TaskStatus {
     pub id: String,
     /// Trials committed.
     pub done: u32,
-    /// Trials per task.
+    /// Its trials (those of the shard, for a shard's own directory).
     pub trials: u32,
     /// The trials (from 1) not committed anywhere.
     pub missing: Vec<u32>,
@@ -61,7 +61,8 @@ pub struct ShardStatus {
 pub fn status(run: &Path) -> Result<RunStatus, MergeError> {
     let shard_dirs = find_shards(run).unwrap_or_default();
     let own = run.join("manifest.json");
-    let manifest_path = if own.is_file() {
+    let is_own = own.is_file();
+    let manifest_path = if is_own {
         own
     } else {
         let first = shard_dirs
@@ -86,15 +87,23 @@ pub fn status(run: &Path) -> Result<RunStatus, MergeError> {
         });
         committed.extend(found);
     }
+    // A shard's own directory counts the shard's trials only.
+    let scope = manifest.shard.filter(|_| is_own);
+    let per_task = manifest.trials_per_task;
     let tasks: Vec<TaskStatus> = manifest
         .tasks
         .iter()
-        .map(|task| task_status(&task.id, manifest.trials_per_task, &committed))
+        .enumerate()
+        .map(|(index, task)| {
+            let first = index * per_task as usize;
+            let held = |trial: u32| scope.is_none_or(|s| s.holds(first + trial as usize - 1));
+            task_status(&task.id, per_task, held, &committed)
+        })
         .collect();
     Ok(RunStatus {
         directory: run.to_path_buf(),
         fingerprint: manifest.fingerprint.sha256.clone(),
-        trials: total(&manifest),
+        trials: tasks.iter().map(|t| t.trials as usize).sum(),
         done: tasks.iter().map(|t| t.done as usize).sum(),
         tasks,
         shards,
@@ -106,16 +115,23 @@ fn total(manifest: &Manifest) -> usize {
     manifest.tasks.len() * manifest.trials_per_task as usize
 }
 
-/// The status of task `id` with `trials` trials, given the committed journals by name.
-fn task_status(id: &str, trials: u32, committed: &BTreeMap<String, Option<String>>) -> TaskStatus {
+/// The status of task `id` over those of its `trials` trials (from 1) that are `held`, given
+/// the committed journals by name.
+fn task_status(
+    id: &str,
+    trials: u32,
+    held: impl Fn(u32) -> bool,
+    committed: &BTreeMap<String, Option<String>>,
+) -> TaskStatus {
     let mut status = TaskStatus {
         id: id.to_string(),
         done: 0,
-        trials,
+        trials: 0,
         missing: Vec::new(),
         aborted: Vec::new(),
     };
-    for trial in 1..=trials {
+    for trial in (1..=trials).filter(|&t| held(t)) {
+        status.trials += 1;
         match committed.get(&format!("{id}-{trial}.jsonl")) {
             Some(aborted) => {
                 status.done += 1;
