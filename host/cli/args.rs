@@ -37,6 +37,10 @@ pub(crate) enum Command {
         /// (`SLURM_ARRAY_TASK_ID`, `JOB_COMPLETION_INDEX` or `HQ_TASK_ID`, counted from 0).
         #[arg(long, value_name = "K/N")]
         shard: Option<String>,
+        /// Exit with status 0 even when plugin faults aborted trials (status 3 otherwise), as a
+        /// sweep over untrusted plugins may want.
+        #[arg(long)]
+        allow_faults: bool,
         /// Do not draw a progress bar.
         #[arg(long)]
         quiet: bool,

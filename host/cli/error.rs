@@ -2,7 +2,8 @@
 
 use homie::experiment::{ExperimentError, RunDirError};
 
-/// How a command failed: bad input (exit status 2) or a failure while running (exit status 1).
+/// How a command failed: bad input (exit status 2), a failure while running (exit status 1), or
+/// a run whose trials plugin faults aborted (exit status 3).
 #[derive(Debug, thiserror::Error)]
 pub(crate) enum CliError {
     /// A configuration, scene or task file is invalid.
@@ -15,6 +16,15 @@ pub(crate) enum CliError {
     /// is the full report.
     #[error("{0}")]
     Failed(String),
+    /// The run completed, but some trials were aborted by plugin faults (exit status 3): the
+    /// report to print, and what to say about the faults.
+    #[error("{message}")]
+    Faulted {
+        /// The run's report (its metrics table).
+        report: String,
+        /// How many trials aborted.
+        message: String,
+    },
 }
 
 impl CliError {
@@ -23,6 +33,7 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Run(_) | CliError::Failed(_) => 1,
+            CliError::Faulted { .. } => 3,
         }
     }
 }

@@ -6,25 +6,60 @@ use homie::experiment::{Experiment, Shard, Silent, StartMode};
 use homie_metrics::render_table;
 use std::path::{Path, PathBuf};
 
-/// `homie run`: the experiment into its run directory, a line per trial, the metrics table.
+/// How `homie run` runs, beside its configuration and directory.
+pub(crate) struct RunOptions {
+    /// What to do with trials committed before.
+    pub(crate) start: StartMode,
+    /// `--shard K/N`, as written.
+    pub(crate) shard: Option<String>,
+    /// Exit with status 0 even when plugin faults aborted trials.
+    pub(crate) allow_faults: bool,
+    /// No progress bar.
+    pub(crate) quiet: bool,
+    /// Bypass the response cache.
+    pub(crate) no_cache: bool,
+}
+
+/// `homie run`: the experiment into its run directory, a line per trial, the metrics table;
+/// exit status 3 ([`CliError::Faulted`]) when plugin faults aborted trials, unless allowed.
 pub(crate) fn run(
     config: &Path,
     out: Option<PathBuf>,
-    start: StartMode,
-    shard: Option<&str>,
-    quiet: bool,
-    no_cache: bool,
+    options: RunOptions,
 ) -> Result<String, CliError> {
     let mut experiment = Experiment::load(config)?;
-    experiment.response_cache = !no_cache;
-    experiment.start = start;
-    experiment.shard = shard
+    experiment.response_cache = !options.no_cache;
+    experiment.start = options.start;
+    experiment.shard = options
+        .shard
+        .as_deref()
         .map(|text| Shard::parse(text, |name| std::env::var(name).ok()))
         .transpose()
         .map_err(|e| CliError::Input(e.to_string()))?;
     let run = out.unwrap_or_else(|| experiment.default_directory());
     let directory = experiment.shard_directory(&run);
-    let summary = experiment.run(&directory, &mut Progress::new(!quiet))?;
+    let summary = experiment.run(&directory, &mut Progress::new(!options.quiet))?;
+    let report = run_report(&experiment, &summary);
+    let aborted = summary
+        .records
+        .iter()
+        .filter(|r| r.aborted.is_some())
+        .count();
+    if aborted > 0 && !options.allow_faults {
+        return Err(CliError::Faulted {
+            report,
+            message: format!(
+                "{aborted} of {} trials were aborted by plugin faults (see each journal's end \
+                 line; --allow-faults exits 0 all the same)",
+                summary.records.len()
+            ),
+        });
+    }
+    Ok(report)
+}
+
+/// The report `homie run` prints: the metrics table and what the run did.
+fn run_report(experiment: &Experiment, summary: &homie::experiment::RunSummary) -> String {
     let steps: u64 = summary.trials.iter().map(|t| t.physics_steps).sum();
     let seconds = summary.seconds.max(1e-9);
     let cache = summary.llm_cache.map_or(String::new(), |c| {
@@ -36,19 +71,19 @@ pub(crate) fn run(
         )
     });
     if summary.trials.is_empty() && summary.resumed > 0 {
-        return Ok(format!(
+        return format!(
             "\n{}\n{cache}run directory: {}  (all {} trials were committed before; nothing to \
              run)\n",
             render_table(&summary.metrics),
             summary.directory.display(),
             summary.resumed
-        ));
+        );
     }
     let resumed = match summary.resumed {
         0 => String::new(),
         n => format!("{n} trials resumed, "),
     };
-    Ok(format!(
+    format!(
         "\n{}\n{cache}run directory: {}  ({resumed}{} trials in {:.1} s on {} workers: {:.1} \
          trials/s, {:.0} physics steps/s)\n",
         render_table(&summary.metrics),
@@ -58,7 +93,7 @@ pub(crate) fn run(
         experiment.workers().min(summary.trials.len().max(1)),
         summary.trials.len() as f64 / seconds,
         steps as f64 / seconds
-    ))
+    )
 }
 
 /// `homie play`: one trial of one task, the user as the planner.

@@ -29,16 +29,29 @@ fn main() {
     // Plugin panics are contained and recorded by the host; keep them out of the terminal.
     std::panic::set_hook(Box::new(|info| tracing::warn!("panic: {info}")));
     match dispatch(Cli::parse()) {
-        Ok(text) => print!("{text}"),
+        Ok(text) => print_quietly(&text),
         Err(CliError::Failed(report)) => {
-            print!("{report}");
+            print_quietly(&report);
             std::process::exit(1);
+        }
+        Err(CliError::Faulted { report, message }) => {
+            print_quietly(&report);
+            eprintln!("error: {message}");
+            std::process::exit(3);
         }
         Err(error) => {
             eprintln!("error: {error}");
             std::process::exit(error.exit_code());
         }
     }
+}
+
+/// Prints `text` on standard output; a closed output (`homie run | head -2`) is no error: the
+/// command's work is done and its files are written.
+fn print_quietly(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
 }
 
 /// Runs the command; returns the text to print on success.
@@ -50,6 +63,7 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
             fresh,
             overwrite,
             shard,
+            allow_faults,
             quiet,
             no_cache,
         } => {
@@ -58,7 +72,14 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
                 (true, false) => StartMode::Fresh,
                 (true, true) => StartMode::Overwrite,
             };
-            experiment::run(&config, out, start, shard.as_deref(), quiet, no_cache)
+            let options = experiment::RunOptions {
+                start,
+                shard,
+                allow_faults,
+                quiet,
+                no_cache,
+            };
+            experiment::run(&config, out, options)
         }
         Command::Merge {
             dirs,

@@ -3,6 +3,7 @@
 use homie::experiment::{RunObserver, TrialReport};
 use homie_metrics::TrialScore;
 use indicatif::{ProgressBar, ProgressState, ProgressStyle};
+use std::io::Write;
 
 /// Progress on the terminal: a bar (when drawn) and one line per finished trial.
 pub(crate) struct Progress {
@@ -60,7 +61,11 @@ impl RunObserver for Progress {
         if self.print_trials {
             let line = trial_line(report);
             if self.bar.is_hidden() {
-                println!("{line}");
+                // A closed standard output (`homie run | head`) ends the lines, not the run.
+                let mut out = std::io::stdout().lock();
+                if writeln!(out, "{line}").and_then(|()| out.flush()).is_err() {
+                    self.print_trials = false;
+                }
             } else {
                 self.bar.println(line);
             }

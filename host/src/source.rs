@@ -42,16 +42,36 @@ pub struct Source {
     pub text: String,
 }
 
+/// The largest data file (scene, task, configuration) read, bytes.
+pub const MAX_SOURCE_BYTES: u64 = 16 * 1024 * 1024;
+
 impl Source {
-    /// Reads a file.
+    /// Reads a file: a regular file (a pipe or a device is refused, not waited on) of at most
+    /// [`MAX_SOURCE_BYTES`], in UTF-8.
     pub fn read(path: &Path) -> Result<Source, SourceError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SourceError {
+        let error = |message: String| SourceError {
             file: path.to_path_buf(),
             line: 0,
             column: 0,
             field: String::new(),
-            message: format!("cannot read file: {e}"),
-        })?;
+            message,
+        };
+        // Looked at before opening: opening a named pipe would wait for a writer.
+        let meta = std::fs::metadata(path).map_err(|e| error(format!("cannot read file: {e}")))?;
+        if !meta.is_file() {
+            return Err(error("not a regular file".to_string()));
+        }
+        if meta.len() > MAX_SOURCE_BYTES {
+            return Err(error(format!(
+                "{} bytes, more than the {MAX_SOURCE_BYTES} a data file may hold",
+                meta.len()
+            )));
+        }
+        let file =
+            std::fs::File::open(path).map_err(|e| error(format!("cannot read file: {e}")))?;
+        let mut text = String::new();
+        std::io::Read::read_to_string(&mut std::io::Read::take(file, MAX_SOURCE_BYTES), &mut text)
+            .map_err(|e| error(format!("cannot read file: {e}")))?;
         Ok(Source {
             file: path.to_path_buf(),
             text,

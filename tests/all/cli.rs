@@ -508,3 +508,112 @@ fn play_works_through_a_task_typed_at_the_prompt() {
     );
     assert!(dir.path().join("runs/play/journals/t001-1.jsonl").is_file());
 }
+
+/// A configuration of tasks `only` (one trial each, one worker) with `planner`, plus `extra`.
+fn small_config(dir: &Path, planner: &str, only: &[&str], extra: &str) -> String {
+    let only: Vec<String> = only.iter().map(|t| format!("\"{t}\"")).collect();
+    write(
+        dir,
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"s\"\ntasks = [\"{}\"]\nonly = [{}]\ntrials = 1\nworkers = 1\n\
+             output = \"{}\"\n\n[planner]\nname = \"{planner}\"\n\n{extra}",
+            repo().join("scenes/tasks").display(),
+            only.join(", "),
+            dir.join("runs").display()
+        ),
+    )
+}
+
+#[test]
+fn a_closed_output_ends_the_printing_not_the_run() {
+    use std::io::BufRead;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = small_config(dir.path(), "oracle", &["t001", "t002", "t003", "t004"], "");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_homie"))
+        .args(["run", &config, "--quiet"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("homie starts");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut first = String::new();
+    std::io::BufReader::new(stdout)
+        .read_line(&mut first)
+        .expect("reads a line");
+    // The reader is gone (as `| head -1` leaves): every later write meets a broken pipe.
+    let out = child.wait_with_output().expect("homie ends");
+    assert!(first.starts_with("t001"), "{first}");
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let trials = std::fs::read_to_string(dir.path().join("runs/s/trials.json")).expect("trials");
+    assert_eq!(trials.matches("\"task_id\"").count(), 4);
+    assert!(dir.path().join("runs/s/metrics.json").is_file());
+}
+
+#[test]
+fn trials_aborted_by_plugin_faults_exit_with_status_3_unless_allowed() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let script = repo().join("tests/fixtures/plugins/crash_planner.py");
+    let plugin = format!(
+        "[plugins.crash]\nkind = \"process\"\ncommand = \"python3\"\nargs = [\"{}\"]\n",
+        script.display()
+    );
+    let config = small_config(dir.path(), "crash", &["t001", "t002"], &plugin);
+    let out = homie(&["run", &config, "--quiet"]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{stderr}");
+    assert!(
+        stderr.contains("2 of 2 trials were aborted by plugin faults"),
+        "{stderr}"
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("overall"));
+    assert!(dir.path().join("runs/s/metrics.json").is_file());
+    let allowed = homie(&["run", &config, "--quiet", "--allow-faults"]);
+    assert_eq!(allowed.status.code(), Some(0), "{allowed:?}");
+}
+
+#[test]
+fn a_named_pipe_as_a_task_file_is_refused_not_waited_on() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let fifo = dir.path().join("tasks.toml");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo runs");
+    assert!(made.success());
+    let config = write(
+        dir.path(),
+        "config.toml",
+        &format!(
+            "[experiment]\nname = \"f\"\ntasks = [\"{}\"]\n\n[planner]\nname = \"oracle\"\n",
+            fifo.display()
+        ),
+    );
+    let fifo_path = fifo.display().to_string();
+    for (command, path) in [("run", &config), ("validate", &fifo_path)] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_homie"))
+            .args([command, path])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("homie starts");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+        while child.try_wait().expect("waits").is_none() {
+            if std::time::Instant::now() > deadline {
+                let _ = child.kill();
+                panic!("homie {command} waits on the pipe");
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let out = child.wait_with_output().expect("ends");
+        let text = String::from_utf8_lossy(&out.stderr).into_owned()
+            + &String::from_utf8_lossy(&out.stdout);
+        assert_ne!(out.status.code(), Some(0), "{command}: {text}");
+        assert!(text.contains("not a regular file"), "{command}: {text}");
+    }
+}
