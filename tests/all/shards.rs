@@ -199,6 +199,10 @@ fn the_cli_takes_the_shard_from_the_scheduler_and_reports_status() {
         serde_json::json!({"index": 2, "count": 2})
     );
 
+    let nothing = homie(&["status", &dir.path().display().to_string()], None);
+    assert_eq!(nothing.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&nothing.stderr).contains("no run here"));
+
     // A shard's own directory counts its own trials.
     let shard_dir = run.join("shards/2-of-2").display().to_string();
     let own = homie(&["status", &shard_dir, "--json"], None);

@@ -65,9 +65,10 @@ pub fn status(run: &Path) -> Result<RunStatus, MergeError> {
     let manifest_path = if is_own {
         own
     } else {
-        let first = shard_dirs
-            .first()
-            .ok_or_else(|| MergeError::NoShards(run.to_path_buf()))?;
+        let first = shard_dirs.first().ok_or_else(|| MergeError::Unreadable {
+            path: run.to_path_buf(),
+            message: "no run here: neither a manifest.json nor shards under shards/".into(),
+        })?;
         first.join("manifest.json")
     };
     let manifest = read_manifest(&manifest_path)?;
