@@ -40,11 +40,7 @@ pub(crate) fn run(
     let directory = experiment.shard_directory(&run);
     let summary = experiment.run(&directory, &mut Progress::new(!options.quiet))?;
     let report = run_report(&experiment, &summary);
-    let aborted = summary
-        .records
-        .iter()
-        .filter(|r| r.aborted.is_some())
-        .count();
+    let aborted = summary.metrics.overall.aborted;
     if aborted > 0 && !options.allow_faults {
         return Err(CliError::Faulted {
             report,

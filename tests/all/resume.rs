@@ -80,29 +80,21 @@ fn killed_twenty_times(
     directory: impl Fn(&Path) -> PathBuf,
     trials: usize,
 ) {
-    let args = |out: &Path| {
-        let mut args = vec!["--out".to_string(), out.display().to_string()];
-        args.extend(extra.iter().map(|a| a.to_string()));
-        args
+    let command = |out: &Path| {
+        let mut command = homie();
+        command.arg("run").arg(config).args(["--quiet", "--out"]);
+        command.arg(out).args(extra);
+        command
     };
     let started = Instant::now();
-    let out = homie()
-        .arg("run")
-        .arg(config)
-        .arg("--quiet")
-        .args(args(whole))
-        .output();
+    let out = command(whole).output();
     assert!(out.expect("homie runs").status.success());
     let span = started.elapsed().as_millis() as u64;
     let mut moments = Moments(0x9e37_79b9_7f4a_7c15);
     let mut committed = BTreeMap::new();
     let mut partial = false;
     for _ in 0..20 {
-        let mut child = homie()
-            .arg("run")
-            .arg(config)
-            .arg("--quiet")
-            .args(args(killed))
+        let mut child = command(killed)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -120,12 +112,7 @@ fn killed_twenty_times(
         committed = now;
     }
     assert!(partial, "no kill landed between two commits");
-    let out = homie()
-        .arg("run")
-        .arg(config)
-        .arg("--quiet")
-        .args(args(killed))
-        .output();
+    let out = command(killed).output();
     assert!(out.expect("homie runs").status.success());
     let now = journal_identities(&directory(killed));
     for (name, identity) in &committed {

@@ -9,7 +9,7 @@
 //! journals carry.
 
 use super::manifest::Manifest;
-use super::run_dir::{RunDirError, RunDirectory};
+use super::run_dir::{RunDirError, RunDirectory, journal_name};
 use crate::journal::{self, JournalLine};
 use homie_metrics::{MetricsReport, TrialRecord, score};
 use serde::Serialize;
@@ -168,11 +168,11 @@ pub fn merge(
         .iter()
         .filter_map(|(name, pair)| found.get(name).map(|shard| (name, pair, shard)))
         .collect();
-    let records = in_parallel(&present, |(name, (task, trial), shard)| {
-        let journal = shard.join("journals").join(name);
+    let records = in_parallel(&present, |(_, (task, trial), shard)| {
+        let shard = RunDirectory::at(shard);
+        let journal = shard.journal_path(task, *trial);
         let record = record_of(&journal)?;
-        let pictures = shard.join("images").join(trial_folder(name));
-        run.link_trial(task, *trial, &journal, &pictures)?;
+        run.link_trial(task, *trial, &journal, &shard.images_path(task, *trial))?;
         Ok(record)
     })?;
     run.sync_tree()?;
@@ -217,20 +217,25 @@ fn in_parallel<I: Sync, T: Send>(
 
 /// Reads a shard's manifest and configuration.
 fn read_shard(path: &Path) -> Result<ShardDir, MergeError> {
-    let unreadable = |file: &str, message: String| MergeError::Unreadable {
-        path: path.join(file),
-        message,
-    };
-    let text = |file: &str| {
-        std::fs::read_to_string(path.join(file)).map_err(|e| unreadable(file, e.to_string()))
-    };
-    let manifest = serde_json::from_str(&text("manifest.json")?)
-        .map_err(|e| unreadable("manifest.json", format!("not a manifest homie wrote: {e}")))?;
+    let config = path.join("config.toml");
     Ok(ShardDir {
         path: path.to_path_buf(),
-        manifest,
-        config: text("config.toml")?,
+        manifest: read_manifest(&path.join("manifest.json"))?,
+        config: String::from_utf8(read(&config)?).map_err(|e| MergeError::Unreadable {
+            path: config,
+            message: e.to_string(),
+        })?,
     })
+}
+
+/// A run directory's `manifest.json`.
+pub(super) fn read_manifest(path: &Path) -> Result<Manifest, MergeError> {
+    let unreadable = |message: String| MergeError::Unreadable {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
+    serde_json::from_str(&text).map_err(|e| unreadable(format!("not a manifest homie wrote: {e}")))
 }
 
 /// Every (task, trial) pair of the experiment, by journal name, in task and trial order.
@@ -239,12 +244,8 @@ fn pairs_of(manifest: &Manifest) -> Vec<(String, (String, u32))> {
         .tasks
         .iter()
         .flat_map(|task| {
-            (0..manifest.trials_per_task).map(move |trial| {
-                (
-                    format!("{}-{}.jsonl", task.id, trial + 1),
-                    (task.id.clone(), trial),
-                )
-            })
+            (0..manifest.trials_per_task)
+                .map(move |trial| (journal_name(&task.id, trial), (task.id.clone(), trial)))
         })
         .collect()
 }
@@ -292,14 +293,9 @@ fn read(path: &Path) -> Result<Vec<u8>, MergeError> {
     })
 }
 
-/// The picture folder's name of the journal `name` (`t001-1.jsonl` → `t001-1`).
-fn trial_folder(name: &str) -> &str {
-    name.strip_suffix(".jsonl").unwrap_or(name)
-}
-
 /// The record a committed journal carries on its end line (its last line: only that one is
 /// parsed).
-fn record_of(path: &Path) -> Result<TrialRecord, MergeError> {
+pub(super) fn record_of(path: &Path) -> Result<TrialRecord, MergeError> {
     let unreadable = |message: String| MergeError::Unreadable {
         path: path.to_path_buf(),
         message,

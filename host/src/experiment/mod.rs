@@ -312,7 +312,7 @@ impl Experiment {
         observer.finished();
         // A failed commit is the error to report, not the journals it left missing.
         let trials = trials?;
-        let records = committed_records(&run, &specs)?;
+        let records = committed_records(&run, &specs, committed)?;
         let summary = RunSummary {
             directory: directory.to_path_buf(),
             metrics: score(&records),
@@ -429,14 +429,20 @@ fn run_pending(
     Ok(slots.into_iter().flatten().collect())
 }
 
-/// The record of every trial of `specs`, read back from its committed journal.
+/// The record of every trial of `specs`: those an earlier run committed as `resumed` read them
+/// from their journals, the rest read back from the journals this run committed.
 fn committed_records(
     run: &RunDirectory,
     specs: &[TrialSpec],
+    resumed: resume::Committed,
 ) -> Result<Vec<TrialRecord>, ExperimentError> {
     specs
         .iter()
-        .map(|spec| {
+        .zip(resumed)
+        .map(|(spec, resumed)| {
+            if let Some(record) = resumed {
+                return Ok(record);
+            }
             resume::read_record(run, spec)?.ok_or_else(|| {
                 ExperimentError::Worker(format!(
                     "the journal {} is missing or unreadable after its commit",

@@ -2,6 +2,8 @@
 //! not yet committed), or start afresh; refuse when the earlier run's fingerprint differs.
 
 use super::fingerprint::RunFingerprint;
+use super::manifest::Manifest;
+use super::run_dir::journal_name;
 use super::{ExperimentError, RunDirectory, Shard};
 use crate::journal::{self, record};
 use crate::trial::TrialSpec;
@@ -71,12 +73,9 @@ pub(super) fn prepare(
 
 /// Refuses to resume unless the directory's fingerprint and shard equal the run's.
 fn check_setup(run: &RunDirectory, journals: usize, setup: &Setup) -> Result<(), ExperimentError> {
-    let manifest = run
+    let earlier = run
         .read_text("manifest.json")?
-        .and_then(|text| serde_json::from_str::<serde_json::Value>(&text).ok());
-    let field = |name: &str| manifest.as_ref().and_then(|m| m.get(name)).cloned();
-    let earlier =
-        field("fingerprint").and_then(|value| serde_json::from_value::<RunFingerprint>(value).ok());
+        .and_then(|text| serde_json::from_str::<Manifest>(&text).ok());
     let Some(earlier) = earlier else {
         return Err(refusal(
             run,
@@ -86,12 +85,12 @@ fn check_setup(run: &RunDirectory, journals: usize, setup: &Setup) -> Result<(),
         ));
     };
     let earlier_config = run.read_text("config.toml")?;
-    let mut differences =
-        setup
-            .fingerprint
-            .differences(setup.config, &earlier, earlier_config.as_deref());
-    let earlier_shard =
-        field("shard").and_then(|value| serde_json::from_value::<Shard>(value).ok());
+    let mut differences = setup.fingerprint.differences(
+        setup.config,
+        &earlier.fingerprint,
+        earlier_config.as_deref(),
+    );
+    let earlier_shard = earlier.shard;
     if earlier_shard != setup.shard {
         let name =
             |shard: Option<Shard>| shard.map_or("the whole run".to_string(), |s| s.to_string());
@@ -136,7 +135,7 @@ pub(super) fn read_record(
     run: &RunDirectory,
     spec: &TrialSpec,
 ) -> Result<Option<TrialRecord>, ExperimentError> {
-    let name = format!("journals/{}-{}.jsonl", spec.task.id, spec.trial + 1);
+    let name = format!("journals/{}", journal_name(&spec.task.id, spec.trial));
     Ok(run.read_text(&name)?.and_then(|text| {
         journal::from_text(&text)
             .ok()

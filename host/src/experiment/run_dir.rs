@@ -83,6 +83,17 @@ const RESULT_FILES: [&str; 5] = [
     "timings.json",
 ];
 
+/// The name of trial `trial` (counted from 0) of `task` in a run directory: `<task>-<n>`, n
+/// from 1 (its picture folder's name).
+pub fn trial_name(task: &str, trial: u32) -> String {
+    format!("{task}-{}", trial + 1)
+}
+
+/// The file name of the journal of trial `trial` (counted from 0) of `task`: `<task>-<n>.jsonl`.
+pub fn journal_name(task: &str, trial: u32) -> String {
+    format!("{}.jsonl", trial_name(task, trial))
+}
+
 /// A run's hold on its directory: while it lives, no other run can write there.
 #[derive(Debug)]
 pub struct RunLock {
@@ -125,14 +136,12 @@ impl RunDirectory {
 
     /// The journal of trial `trial` (counted from 0) of `task`.
     pub fn journal_path(&self, task: &str, trial: u32) -> PathBuf {
-        self.journals().join(format!("{task}-{}.jsonl", trial + 1))
+        self.journals().join(journal_name(task, trial))
     }
 
     /// The folder of the pictures of trial `trial` (counted from 0) of `task`.
     pub fn images_path(&self, task: &str, trial: u32) -> PathBuf {
-        self.root
-            .join("images")
-            .join(format!("{task}-{}", trial + 1))
+        self.root.join("images").join(trial_name(task, trial))
     }
 
     /// Takes the directory's lock, or says which process holds it

@@ -3,10 +3,9 @@
 //! before the trial could be played out); read from the manifests and the committed journals.
 
 use super::manifest::Manifest;
-use super::merge::{MergeError, find_shards};
-use super::run_dir::RunDirectory;
+use super::merge::{MergeError, find_shards, read_manifest, record_of};
+use super::run_dir::{RunDirectory, journal_name};
 use super::shard::Shard;
-use crate::journal::{self, JournalLine};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -133,7 +132,7 @@ fn task_status(
     };
     for trial in (1..=trials).filter(|&t| held(t)) {
         status.trials += 1;
-        match committed.get(&format!("{id}-{trial}.jsonl")) {
+        match committed.get(&journal_name(id, trial - 1)) {
             Some(aborted) => {
                 status.done += 1;
                 if let Some(reason) = aborted {
@@ -146,27 +145,15 @@ fn task_status(
     status
 }
 
-fn read_manifest(path: &Path) -> Result<Manifest, MergeError> {
-    let unreadable = |message: String| MergeError::Unreadable {
-        path: path.to_path_buf(),
-        message,
-    };
-    let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
-    serde_json::from_str(&text).map_err(|e| unreadable(format!("not a manifest homie wrote: {e}")))
-}
-
-/// The committed journals of a run directory by name, each with why it was aborted, if it was.
+/// The committed journals of a run directory by name, each with why it was aborted, if it was
+/// (read from its end line).
 fn committed_in(directory: &Path) -> Result<BTreeMap<String, Option<String>>, MergeError> {
     let run = RunDirectory::at(directory);
     let mut found = BTreeMap::new();
     for name in run.journal_names()? {
-        let text = std::fs::read_to_string(run.journals().join(&name)).unwrap_or_default();
-        let aborted = journal::from_text(&text).ok().and_then(|lines| {
-            lines.into_iter().find_map(|line| match line {
-                JournalLine::End { record, .. } => record.aborted,
-                _ => None,
-            })
-        });
+        let aborted = record_of(&run.journals().join(&name))
+            .ok()
+            .and_then(|record| record.aborted);
         found.insert(name, aborted);
     }
     Ok(found)
