@@ -196,3 +196,67 @@ fn a_python_pick_skill_scores_like_the_builtin() {
         "the Python skill ran the picks"
     );
 }
+
+#[test]
+fn a_plugin_that_cannot_start_shows_the_end_of_its_stderr() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let experiment = experiment(
+        dir.path(),
+        "bad",
+        &["t001"],
+        1,
+        &plugin("bad", &fixture("bad_start_planner.py"), ""),
+    )
+    .expect("loads");
+    let error = match experiment.run(&dir.path().join("run"), &mut homie::experiment::Silent) {
+        Err(error) => error.to_string(),
+        Ok(_) => panic!("a planner that exits at once was accepted"),
+    };
+    assert!(error.contains("exit status: 2"), "{error}");
+    assert!(
+        error.contains("cannot open model file `weights.gguf`: no such file"),
+        "the plugin's own explanation is shown: {error}"
+    );
+}
+
+/// Whether process `pid` is still running (not gone, not a zombie).
+fn alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Err(_) => false,
+        Ok(stat) => stat
+            .rsplit_once(") ")
+            .is_some_and(|(_, rest)| !rest.starts_with('Z')),
+    }
+}
+
+#[test]
+fn whatever_a_plugin_starts_dies_with_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let pids = dir.path().join("pids");
+    let extra = format!(
+        "[skills]\ngo_to = \"forky\"\n\n[plugins.forky]\nkind = \"process\"\ncommand = \"python3\"\nargs = [\"{}\", \"{}\"]\n",
+        fixture("fork_skill.py").display(),
+        pids.display()
+    );
+    let experiment = experiment(dir.path(), "oracle", &["t001"], 1, &extra).expect("loads");
+    let summary = run(&experiment, dir.path());
+    assert!(!summary.trials[0].record.attempts.is_empty());
+    let started: Vec<u32> = std::fs::read_to_string(&pids)
+        .expect("the skill recorded its descendants")
+        .lines()
+        .map(|line| line.parse().expect("a pid"))
+        .collect();
+    assert!(
+        started.len() >= 3,
+        "one descendant per attempt: {started:?}"
+    );
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+    while started.iter().any(|&pid| alive(pid)) && std::time::Instant::now() < deadline {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let left: Vec<u32> = started.into_iter().filter(|&pid| alive(pid)).collect();
+    assert!(
+        left.is_empty(),
+        "descendants outlived their plugin: {left:?}"
+    );
+}

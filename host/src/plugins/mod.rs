@@ -11,6 +11,7 @@ pub mod manifest;
 pub mod native;
 pub mod process;
 pub mod spec;
+pub mod stderr;
 
 pub use spec::{Description, Plugin, PluginSpec, Role, Transport};
 

@@ -5,9 +5,15 @@
 //! This module is only the channel: it starts the child, says hello and moves one request's
 //! bytes at a time. Every call has a deadline. A crash, a hang past the deadline or an
 //! unreadable answer fails the call with its reason and kills the child; the remote
-//! ([`homie_plugin_api::remote`]) starts a fresh one at the next call. The child's stderr goes
-//! to the log.
+//! ([`homie_plugin_api::remote`]) starts a fresh one at the next call.
+//!
+//! On Unix the child leads a process group of its own, and the whole group is killed with it:
+//! whatever the plugin started dies at its restart and at the host's exit, and no reader
+//! thread is left waiting on a pipe a descendant holds open. The child's stderr goes to the
+//! log line by line, and its last bytes are kept (bounded, `stderr.rs`) and shown in the error
+//! when the child fails to start or dies.
 
+use super::stderr::StderrTail;
 use homie_plugin_api::protocol::{
     Hello, HelloParams, Method, PluginKind, Response, encode_request,
 };
@@ -15,7 +21,7 @@ use homie_plugin_api::remote::{
     Channel, ChannelError, ConnectError, Open, RemotePlanner, RemoteSkill,
 };
 use homie_plugin_api::stream::{FrameReader, StreamError};
-use std::io::{BufRead, BufReader, Write};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, Command, Stdio};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, Sender, channel};
@@ -48,20 +54,57 @@ struct Running {
     /// Framed requests for the writer thread (writing never blocks the host, even when the
     /// child stops reading).
     requests: Sender<Vec<u8>>,
-    responses: Receiver<Result<Vec<u8>, String>>,
+    responses: Receiver<Result<Vec<u8>, ReadFailure>>,
+    stderr: StderrTail,
+    /// Whether the child's pipes were found closed: it is exiting, and its status is worth
+    /// waiting a moment for.
+    closed: bool,
 }
+
+/// Why the reader thread stopped.
+struct ReadFailure {
+    reason: String,
+    /// The output ended (the child is exiting), rather than carrying something unreadable.
+    closed: bool,
+}
+
+/// How long a dead child's stderr is waited for, so its last words make the error.
+const STDERR_CLOSE_WAIT: Duration = Duration::from_millis(500);
 
 impl Drop for Running {
     fn drop(&mut self) {
+        kill_group(&self.child);
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
 }
 
+/// Kills the process group `child` leads. The child is not reaped yet, so its id (the group's)
+/// cannot have been reused.
+#[cfg(unix)]
+fn kill_group(child: &Child) {
+    let group = i32::try_from(child.id())
+        .ok()
+        .and_then(rustix::process::Pid::from_raw);
+    if let Some(group) = group {
+        let _ = rustix::process::kill_process_group(group, rustix::process::Signal::KILL);
+    }
+}
+
+#[cfg(not(unix))]
+fn kill_group(_child: &Child) {}
+
+/// A command whose child leads a new process group (on Unix).
+fn in_own_group(command: &mut Command) -> &mut Command {
+    #[cfg(unix)]
+    std::os::unix::process::CommandExt::process_group(command, 0);
+    command
+}
+
 impl Running {
     /// Starts the child of `config` and its writer, reader and log threads.
     fn spawn(config: &ProcessConfig) -> Result<Running, String> {
-        let mut child = Command::new(&config.command)
+        let mut child = in_own_group(&mut Command::new(&config.command))
             .args(&config.args)
             .current_dir(&config.directory)
             .env("HOMIE_FRAMING", config.framing.as_str())
@@ -90,11 +133,14 @@ impl Running {
         let mut reader = FrameReader::new(stdout, config.framing);
         std::thread::spawn(move || {
             loop {
+                let failure = |reason: String, closed| Err(ReadFailure { reason, closed });
                 let message = match reader.read_frame() {
                     Ok(Some(message)) => Ok(message),
-                    Ok(None) => Err("the plugin closed its output (exited)".to_string()),
-                    Err(StreamError::Io(e)) => Err(format!("cannot read from the plugin: {e}")),
-                    Err(StreamError::Frame(e)) => Err(e.to_string()),
+                    Ok(None) => failure("the plugin closed its output (exited)".into(), true),
+                    Err(StreamError::Io(e)) => {
+                        failure(format!("cannot read from the plugin: {e}"), true)
+                    }
+                    Err(StreamError::Frame(e)) => failure(e.to_string(), false),
                 };
                 let last = message.is_err();
                 if sender.send(message).is_err() || last {
@@ -102,30 +148,49 @@ impl Running {
                 }
             }
         });
-        let name = config.name.clone();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stderr).lines() {
-                match line {
-                    Ok(line) => tracing::info!(plugin = %name, "{line}"),
-                    Err(_) => return,
-                }
-            }
-        });
         Ok(Running {
             child,
             requests,
             responses,
+            stderr: StderrTail::read(stderr, config.name.clone()),
+            closed: false,
         })
     }
 
-    /// How the child ended, when it has: ` (exit status: 3)`.
-    fn status(&mut self) -> String {
-        self.child
-            .try_wait()
-            .ok()
-            .flatten()
-            .map(|s| format!(" ({s})"))
-            .unwrap_or_default()
+    /// Kills the child and says how it ended when it had ended by itself: its exit status and
+    /// the end of its stderr (` (exit status: 3); its stderr ended with: …`); empty for a child
+    /// that was still running (a hang: what it wrote so far says nothing of an ending).
+    fn stop(mut self) -> String {
+        let wait = if self.closed {
+            STDERR_CLOSE_WAIT
+        } else {
+            Duration::ZERO
+        };
+        let Some(status) = exit_status(&mut self.child, wait) else {
+            return String::new();
+        };
+        // Descendants may hold the pipe open; the group goes first so it closes.
+        kill_group(&self.child);
+        let stderr = self.stderr.ending(STDERR_CLOSE_WAIT);
+        if stderr.is_empty() {
+            format!(" ({status})")
+        } else {
+            format!(" ({status}); its stderr ended with:\n{stderr}")
+        }
+    }
+}
+
+/// The child's exit status, waiting up to `wait` for it to exit.
+fn exit_status(child: &mut Child, wait: Duration) -> Option<std::process::ExitStatus> {
+    let deadline = std::time::Instant::now() + wait;
+    loop {
+        match child.try_wait() {
+            Ok(Some(status)) => return Some(status),
+            Ok(None) if std::time::Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Ok(None) | Err(_) => return None,
+        }
     }
 }
 
@@ -194,16 +259,21 @@ impl ProcessChannel {
             .framing
             .encode(&encode_request(id, method, params))
             .map_err(|e| format!("cannot send the request: {e}"))?;
-        running
-            .requests
-            .send(framed)
-            .map_err(|_| "cannot write to the plugin (its input is closed)".to_string())?;
+        if running.requests.send(framed).is_err() {
+            running.closed = true;
+            return Err("cannot write to the plugin (its input is closed)".to_string());
+        }
         let message = match running.responses.recv_timeout(timeout) {
-            Ok(message) => message?,
+            Ok(Ok(message)) => message,
+            Ok(Err(failure)) => {
+                running.closed = failure.closed;
+                return Err(failure.reason);
+            }
             Err(RecvTimeoutError::Timeout) => {
                 return Err(format!("no answer within {:.1} s", timeout.as_secs_f64()));
             }
             Err(RecvTimeoutError::Disconnected) => {
+                running.closed = true;
                 return Err("the plugin's output closed".to_string());
             }
         };
@@ -217,15 +287,15 @@ impl ProcessChannel {
         }
     }
 
+    /// Kills the child, saying how it ended when it ended by itself ([`Running::stop`]).
+    fn end(&mut self) -> String {
+        self.running.take().map(Running::stop).unwrap_or_default()
+    }
+
     /// The transport failure of `method` as a fault: the child is killed.
     fn fault(&mut self, method: Method, reason: &str) -> String {
-        let status = self
-            .running
-            .as_mut()
-            .map(Running::status)
-            .unwrap_or_default();
-        self.stop();
-        format!("{}: {method}: {reason}{status}", self.label)
+        let ending = self.end();
+        format!("{}: {method}: {reason}{ending}", self.label)
     }
 }
 
@@ -238,13 +308,8 @@ impl Channel for ProcessChannel {
         let answer = match self.exchange(Method::Info, &params, self.config.startup_timeout) {
             Ok(answer) => answer,
             Err(reason) => {
-                let status = self
-                    .running
-                    .as_mut()
-                    .map(Running::status)
-                    .unwrap_or_default();
-                self.stop();
-                return Err(format!("{method}: {reason}{status}", method = Method::Info));
+                let ending = self.end();
+                return Err(format!("{method}: {reason}{ending}", method = Method::Info));
             }
         };
         let result = answer.map_err(|error| format!("hello: {error}"))?;
