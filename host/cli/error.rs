@@ -43,7 +43,6 @@ impl From<ExperimentError> for CliError {
         match error {
             ExperimentError::Source(_)
             | ExperimentError::Plugin(_)
-            | ExperimentError::NoTasks(_)
             | ExperimentError::Refused(_)
             | ExperimentError::RunDir(RunDirError::Busy { .. })
             | ExperimentError::Options(_) => CliError::Input(error.to_string()),

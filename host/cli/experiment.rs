@@ -139,7 +139,11 @@ pub(crate) fn play(
 pub(crate) fn bench(config: &Path, repeat: u32, workers: Option<u32>) -> Result<String, CliError> {
     let mut experiment = Experiment::load(config)?;
     if let Some(workers) = workers {
-        experiment.config = experiment.config.with_workers(workers);
+        // Asked for by name: as many as asked, cores or not.
+        experiment.config = experiment
+            .config
+            .with_workers(workers)
+            .with_oversubscribe(true);
     }
     let mut runs = Vec::new();
     for run in 0..repeat.max(1) {

@@ -12,6 +12,7 @@ pub mod observe;
 pub mod pipeline;
 pub mod plugins;
 pub mod render;
+pub mod safe_name;
 pub mod scene;
 pub mod skillbench;
 pub mod source;

@@ -87,14 +87,15 @@ impl Source {
     }
 
     /// Deserializes the whole document.
+    ///
+    /// An error names the field by its dotted path (`limits.far`), found from the error's
+    /// position: never the offending value, which toml's own message quotes.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, SourceError> {
         toml::from_str(&self.text).map_err(|e| {
             let message = e.message().trim().to_string();
-            let field = backticked(&message).unwrap_or_default();
-            match e.span() {
-                Some(span) => self.error_at(span, &field, message),
-                None => self.error_at(0..0, &field, message),
-            }
+            let span = e.span().unwrap_or(0..0);
+            let field = field_of(&self.text, &span, &message);
+            self.error_at(span, &field, message)
         })
     }
 
@@ -138,6 +139,77 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// The dotted path of the field a toml error is about: the key or value at its span (the
+/// innermost one containing it), and for a missing field the table's path and the field toml
+/// names. Empty when the document does not parse (a syntax error has no field).
+fn field_of(text: &str, span: &Range<usize>, message: &str) -> String {
+    let Ok(document) = toml::de::DeTable::parse(text) else {
+        return String::new();
+    };
+    let mut best: Option<(usize, String)> = None;
+    visit_table(document.get_ref(), "", span, &mut best);
+    let at = best.map(|(_, path)| path);
+    match (message.strip_prefix("missing field "), backticked(message)) {
+        (Some(_), Some(missing)) => match at {
+            Some(table) => format!("{table}.{missing}"),
+            None => missing,
+        },
+        _ => at.unwrap_or_default(),
+    }
+}
+
+/// Records in `best` the innermost key or value of `table` (under `prefix`) whose span holds
+/// `target`.
+fn visit_table(
+    table: &toml::de::DeTable<'_>,
+    prefix: &str,
+    target: &Range<usize>,
+    best: &mut Option<(usize, String)>,
+) {
+    for (key, value) in table {
+        let path = if prefix.is_empty() {
+            key.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", key.get_ref())
+        };
+        consider(key.span(), &path, target, best);
+        visit_value(value, &path, target, best);
+    }
+}
+
+fn visit_value(
+    value: &toml::Spanned<toml::de::DeValue<'_>>,
+    path: &str,
+    target: &Range<usize>,
+    best: &mut Option<(usize, String)>,
+) {
+    consider(value.span(), path, target, best);
+    match value.get_ref() {
+        toml::de::DeValue::Table(table) => visit_table(table, path, target, best),
+        toml::de::DeValue::Array(items) => {
+            for item in items {
+                visit_value(item, path, target, best);
+            }
+        }
+        _ => {}
+    }
+}
+
+fn consider(
+    span: Range<usize>,
+    path: &str,
+    target: &Range<usize>,
+    best: &mut Option<(usize, String)>,
+) {
+    let holds = span.start <= target.start
+        && target.end <= span.end
+        && span.start < span.end
+        && target.start < target.end;
+    if holds && best.as_ref().is_none_or(|(len, _)| span.len() <= *len) {
+        *best = Some((span.len(), path.to_string()));
+    }
+}
+
 /// The first `backticked` word of a message (toml names fields that way).
 pub(crate) fn backticked(message: &str) -> Option<String> {
     let start = message.find('`')? + 1;
@@ -173,6 +245,50 @@ mod tests {
         let source = Source::inline("doc.toml", "name = \"a\"\nsize = 1.0\ncolour = 3\n");
         let err = source.parse::<Doc>().expect_err("unknown field");
         assert_eq!((err.line, err.field.as_str()), (3, "colour"));
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Nested {
+        limits: Limits,
+        #[serde(default)]
+        entry: Vec<Limits>,
+    }
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Limits {
+        trials: u32,
+        #[serde(default)]
+        name: String,
+    }
+
+    #[test]
+    fn type_errors_name_the_field_not_the_value() {
+        let cases = [
+            ("[limits]\ntrials = -1\n", 2, "limits.trials"),
+            ("[limits]\ntrials = 1\nname = 5\n", 3, "limits.name"),
+            ("limits = { trials = \"x\" }\n", 1, "limits.trials"),
+            (
+                "[limits]\ntrials = 1\n[[entry]]\ntrials = 2.5\n",
+                4,
+                "entry.trials",
+            ),
+            ("[limits]\nname = \"a\"\n", 1, "limits.trials"),
+            ("[limits]\ntrials = 1\ncolour = 3\n", 3, "limits.colour"),
+        ];
+        for (text, line, field) in cases {
+            let err = Source::inline("doc.toml", text)
+                .parse::<Nested>()
+                .expect_err(text);
+            assert_eq!(
+                (err.line, err.field.as_str()),
+                (line, field),
+                "{text}: {err}"
+            );
+        }
     }
 
     #[test]

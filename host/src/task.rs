@@ -22,7 +22,7 @@ use crate::scene::{self, Scene};
 use crate::source::{Source, SourceError};
 use homie_plugin_api::{Action, Subtask};
 use serde::Deserialize;
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use toml::Spanned;
@@ -42,9 +42,9 @@ struct TaskFile {
 #[serde(deny_unknown_fields)]
 struct TaskEntry {
     id: Spanned<String>,
-    instruction: String,
+    instruction: Spanned<String>,
     #[serde(default = "default_split")]
-    split: String,
+    split: Spanned<String>,
     #[serde(default)]
     attributes: Vec<String>,
     keypaths: Spanned<Vec<Vec<String>>>,
@@ -53,8 +53,33 @@ struct TaskEntry {
     goals: Vec<GoalEntry>,
 }
 
-fn default_split() -> String {
-    "train".to_string()
+fn default_split() -> Spanned<String> {
+    Spanned::new(0..0, "train".to_string())
+}
+
+/// The splits a task may belong to (EMMOE's).
+pub const SPLITS: [&str; 2] = ["train", "test"];
+
+/// The longest instruction, bytes (EMMOE's longest is under 200).
+pub const MAX_INSTRUCTION_BYTES: usize = 2000;
+
+/// The instruction of `entry`: 1 to [`MAX_INSTRUCTION_BYTES`] bytes of text with no control
+/// characters (a newline in it would break the prompt's layout).
+fn instruction(source: &Source, entry: &TaskEntry) -> Result<String, SourceError> {
+    let text = entry.instruction.get_ref();
+    let problem = if text.trim().is_empty() {
+        Some("must not be empty".to_string())
+    } else if text.len() > MAX_INSTRUCTION_BYTES {
+        Some(format!("must be at most {MAX_INSTRUCTION_BYTES} bytes"))
+    } else if text.chars().any(char::is_control) {
+        Some("must be one line of text, without control characters".to_string())
+    } else {
+        None
+    };
+    match problem {
+        Some(message) => Err(source.error(&entry.instruction, "task.instruction", message)),
+        None => Ok(text.clone()),
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -93,6 +118,15 @@ pub struct Task {
 
 /// Reads and validates a task file (and the scene it names).
 pub fn load(path: &Path) -> Result<Vec<Task>, SourceError> {
+    load_unique(path, &mut BTreeMap::new())
+}
+
+/// Reads and validates a task file whose ids must not be among `seen` (id → the file that
+/// defines it), adding its own.
+fn load_unique(
+    path: &Path,
+    seen: &mut BTreeMap<String, PathBuf>,
+) -> Result<Vec<Task>, SourceError> {
     let source = Source::read(path)?;
     let file: TaskFile = source.parse()?;
     let scene_path = path
@@ -106,14 +140,14 @@ pub fn load(path: &Path) -> Result<Vec<Task>, SourceError> {
             e
         }
     })?);
-    tasks_of(&source, &file, &scene)
+    tasks_of(&source, &file, &scene, seen)
 }
 
 /// Parses and validates the task file `source` against `scene`, whatever scene its `scene`
 /// field names (for task files compiled into the program, like conformance's suite slice).
 pub fn parse_with_scene(source: &Source, scene: &Arc<Scene>) -> Result<Vec<Task>, SourceError> {
     let file: TaskFile = source.parse()?;
-    tasks_of(source, &file, scene)
+    tasks_of(source, &file, scene, &mut BTreeMap::new())
 }
 
 /// The validated tasks of a parsed task file on its scene.
@@ -121,21 +155,27 @@ fn tasks_of(
     source: &Source,
     file: &TaskFile,
     scene: &Arc<Scene>,
+    seen: &mut BTreeMap<String, PathBuf>,
 ) -> Result<Vec<Task>, SourceError> {
     let path = source.file.as_path();
     let names = Names::of_scene(scene);
-    let mut ids = BTreeSet::new();
     file.tasks
         .iter()
         .map(|entry| {
-            if !ids.insert(entry.id.get_ref().clone()) {
-                return Err(source.error(
-                    &entry.id,
-                    "task.id",
-                    format!("task id `{}` is used twice", entry.id.get_ref()),
-                ));
+            let task = task(source, entry, scene, &names, path)?;
+            if let Some(other) = seen.insert(task.id.clone(), path.to_path_buf()) {
+                let message = if other == path {
+                    format!("task id `{}` is used twice", task.id)
+                } else {
+                    format!(
+                        "task id `{}` is also defined in {}",
+                        task.id,
+                        other.display()
+                    )
+                };
+                return Err(source.error(&entry.id, "task.id", message));
             }
-            task(source, entry, scene, &names, path)
+            Ok(task)
         })
         .collect()
 }
@@ -144,6 +184,7 @@ fn tasks_of(
 /// order), checking that ids are unique across them.
 pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Task>, SourceError> {
     let mut tasks: Vec<Task> = Vec::new();
+    let mut seen = BTreeMap::new();
     for path in paths {
         let files = if path.is_dir() {
             let mut files: Vec<PathBuf> = std::fs::read_dir(path)
@@ -163,22 +204,7 @@ pub fn load_all(paths: &[PathBuf]) -> Result<Vec<Task>, SourceError> {
             vec![path.clone()]
         };
         for file in files {
-            for task in load(&file)? {
-                if let Some(other) = tasks.iter().find(|t| t.id == task.id) {
-                    return Err(SourceError {
-                        file: file.clone(),
-                        line: 0,
-                        column: 0,
-                        field: "task.id".to_string(),
-                        message: format!(
-                            "task id `{}` is also defined in {}",
-                            task.id,
-                            other.file.display()
-                        ),
-                    });
-                }
-                tasks.push(task);
-            }
+            tasks.extend(load_unique(&file, &mut seen)?);
         }
     }
     Ok(tasks)
@@ -229,9 +255,17 @@ fn task(
     names: &Names,
     path: &Path,
 ) -> Result<Task, SourceError> {
-    let id = entry.id.get_ref().trim().to_string();
-    if id.is_empty() {
-        return Err(source.error(&entry.id, "task.id", "task id must not be empty"));
+    let id = entry.id.get_ref().clone();
+    if !crate::safe_name::is_safe(&id) {
+        return Err(source.error(
+            &entry.id,
+            "task.id",
+            format!("a task id {}", crate::safe_name::RULE),
+        ));
+    }
+    let instruction = instruction(source, entry)?;
+    if !SPLITS.contains(&entry.split.get_ref().as_str()) {
+        return Err(source.error(&entry.split, "task.split", "must be `train` or `test`"));
     }
     for attribute in &entry.attributes {
         if !ATTRIBUTES.contains(&attribute.as_str()) {
@@ -322,8 +356,8 @@ fn task(
     }
     Ok(Task {
         id,
-        instruction: entry.instruction.clone(),
-        split: entry.split.clone(),
+        instruction,
+        split: entry.split.get_ref().clone(),
         attributes: entry.attributes.clone(),
         keypaths,
         expert,

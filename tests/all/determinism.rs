@@ -57,7 +57,10 @@ fn parallel_trials_give_the_same_results_as_a_sequential_run() {
     .expect("loads");
     let run = |workers: u32, name: &str| {
         let mut experiment = experiment.clone();
-        experiment.config = experiment.config.with_workers(workers);
+        experiment.config = experiment
+            .config
+            .with_workers(workers)
+            .with_oversubscribe(true);
         assert_eq!(experiment.workers(), workers as usize);
         let out = dir.path().join(name);
         experiment

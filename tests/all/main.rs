@@ -11,6 +11,7 @@ mod experiment;
 mod faults;
 mod golden;
 mod header;
+mod hostile_input;
 mod images;
 mod llm;
 mod native;

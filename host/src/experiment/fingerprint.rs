@@ -2,9 +2,9 @@
 //! fingerprint give the same journals trial for trial, so a run directory may be resumed by any
 //! run of the same fingerprint and by no other.
 //!
-//! It holds the host version, the sha256 of the resolved configuration (less the two fields that
-//! change no journal: `experiment.output`, where the run goes, and `experiment.workers`, how many
-//! trials run at once), the sha256 of every task and scene file, and the sha256 of every file of
+//! It holds the host version, the sha256 of the resolved configuration (less the fields that
+//! change no journal: `experiment.output`, where the run goes, and `experiment.workers` and
+//! `experiment.oversubscribe`, how many trials run at once), the sha256 of every task and scene file, and the sha256 of every file of
 //! every plugin from outside the host. It is kept in `manifest.json`.
 
 use super::Experiment;
@@ -16,8 +16,11 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The configuration fields left out of the fingerprint: they change no trial's bytes.
-pub const UNFINGERPRINTED_FIELDS: [(&str, &str); 2] =
-    [("experiment", "output"), ("experiment", "workers")];
+pub const UNFINGERPRINTED_FIELDS: [(&str, &str); 3] = [
+    ("experiment", "output"),
+    ("experiment", "workers"),
+    ("experiment", "oversubscribe"),
+];
 
 /// What decides a run's journals (see the [module documentation](self)).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

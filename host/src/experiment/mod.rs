@@ -16,7 +16,7 @@ pub(crate) mod schedule;
 pub mod shard;
 pub mod status;
 
-pub use config::Config;
+pub use config::{Config, ExperimentField};
 pub use fingerprint::RunFingerprint;
 pub use load::{load_planner, load_skills};
 pub use observer::{RunObserver, Silent};
@@ -67,9 +67,6 @@ pub enum ExperimentError {
     /// A run option is out of its range.
     #[error("{0}")]
     Options(String),
-    /// No task matched.
-    #[error("no tasks to run (check experiment.tasks and experiment.only in {0})")]
-    NoTasks(PathBuf),
     /// The run directory holds trials this run must not resume or replace.
     #[error("{0}")]
     Refused(String),
@@ -199,17 +196,57 @@ impl Timings {
     }
 }
 
+/// The tasks of `config`: every task its task files define, less those `experiment.only` leaves
+/// out. A task path that cannot be read, an `only` id that names no task and an empty selection
+/// are errors at their place in the configuration.
+fn select_tasks(config: &Config) -> Result<Vec<Task>, SourceError> {
+    if config.task_paths().is_empty() {
+        return Err(config.error(
+            ExperimentField::Tasks,
+            "must name at least one task file or directory",
+        ));
+    }
+    for path in config.task_paths() {
+        if let Err(error) = std::fs::metadata(path) {
+            return Err(config.error(
+                ExperimentField::Tasks,
+                format!("cannot read {}: {error}", path.display()),
+            ));
+        }
+    }
+    let mut tasks = task::load_all(config.task_paths())?;
+    let only = config.only();
+    if let Some(unknown) = only.iter().find(|id| !tasks.iter().any(|t| &t.id == *id)) {
+        return Err(config.error(
+            ExperimentField::Only,
+            format!("`{unknown}` names no task of experiment.tasks"),
+        ));
+    }
+    if !only.is_empty() {
+        tasks.retain(|t| only.contains(&t.id));
+    }
+    if tasks.is_empty() {
+        return Err(config.error(ExperimentField::Tasks, "the task files define no task"));
+    }
+    Ok(tasks)
+}
+
 impl Experiment {
     /// Loads a configuration and its tasks.
     pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
         let config = config::load(path)?;
-        let mut tasks = task::load_all(config.task_paths())?;
-        let only = config.only();
-        if !only.is_empty() {
-            tasks.retain(|t| only.contains(&t.id));
-        }
-        if tasks.is_empty() {
-            return Err(ExperimentError::NoTasks(path.to_path_buf()));
+        let tasks = select_tasks(&config)?;
+        let total = tasks.len() as u64 * u64::from(config.trials());
+        if total > config::bounds::MAX_RUN_TRIALS {
+            return Err(ExperimentError::Source(config.error(
+                ExperimentField::Tasks,
+                format!(
+                    "{} tasks × {} trials make {total} trials, more than the {} a run may hold",
+                    tasks.len(),
+                    config.trials(),
+                    config::bounds::MAX_RUN_TRIALS
+                ),
+            )));
         }
         Ok(Experiment {
             config,
@@ -220,13 +257,23 @@ impl Experiment {
         })
     }
 
-    /// How many trials run at once: `experiment.workers`, or when 0 every available core (for
-    /// the `llm` planner, whose trials mostly wait on the endpoint: `llm.concurrency`).
+    /// How many trials run at once: `experiment.workers`, at most one per available core unless
+    /// `experiment.oversubscribe` (for planners whose trials mostly wait on a server); when 0,
+    /// every available core (for the `llm` planner, whose trials wait on the endpoint:
+    /// `llm.concurrency`).
     pub fn workers(&self) -> usize {
-        match (self.config.workers(), self.config.llm()) {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        match (self.config.workers() as usize, self.config.llm()) {
             (0, Some(llm)) => llm.concurrency.max(1) as usize,
-            (0, _) => std::thread::available_parallelism().map_or(1, |n| n.get()),
-            (n, _) => n as usize,
+            (0, _) => cores,
+            (n, _) if n > cores && !self.config.oversubscribe() => {
+                tracing::warn!(
+                    "experiment.workers = {n} exceeds the {cores} cores: running {cores} \
+                     (experiment.oversubscribe = true runs more)"
+                );
+                cores
+            }
+            (n, _) => n,
         }
     }
 

@@ -163,8 +163,8 @@ fn objects_must_fit_their_surface() {
 fn missing_and_mistyped_fields_are_located() {
     let text = VALID.replace("category = \"apple\"\n", "");
     let err = parse_text(&text).expect_err("missing category");
-    assert_eq!(err.field, "category", "{err}");
+    assert_eq!(err.field, "object.category", "{err}");
     let text = VALID.replace("size = [4.0, 3.0]", "size = \"big\"");
     let err = parse_text(&text).expect_err("bad size");
-    assert_eq!(err.line, 4, "{err}");
+    assert_eq!((err.line, err.field.as_str()), (4, "scene.size"), "{err}");
 }

@@ -126,7 +126,10 @@ struct SuiteSection {
 
 /// What a file is, judged from its top-level keys.
 fn kind_of(text: &str) -> &'static str {
-    let table: toml::Table = toml::from_str(text).unwrap_or_default();
+    // Read leniently: a file with an error in it is still recognised by its tables, so its
+    // errors are reported by the check of its own kind.
+    let (document, _errors) = toml::de::DeTable::parse_recoverable(text);
+    let table = document.get_ref();
     if table.contains_key("suite") {
         "suite"
     } else if table.contains_key("experiment") {

@@ -51,4 +51,4 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 pub use cache::{CacheError, ResponseCache};
 pub use planner::LlmPlanner;
-pub use settings::{LlmSettings, Price, SettingsError};
+pub use settings::{LlmSettings, MAX_CONCURRENCY, Price, SettingsError};

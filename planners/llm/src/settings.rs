@@ -122,6 +122,9 @@ fn default_backoff_seconds() -> f64 {
     1.0
 }
 
+/// The most requests in flight at once (`concurrency`), each with a trial worker of its own.
+pub const MAX_CONCURRENCY: u32 = 256;
+
 fn default_concurrency() -> u32 {
     4
 }
@@ -234,8 +237,11 @@ impl LlmSettings {
                 ),
             ));
         }
-        if self.concurrency < 1 {
-            return Err(SettingsError::new("concurrency", "must be at least 1"));
+        if !(1..=MAX_CONCURRENCY).contains(&self.concurrency) {
+            return Err(SettingsError::new(
+                "concurrency",
+                format!("must be in [1, {MAX_CONCURRENCY}]"),
+            ));
         }
         if let Some(price) = &self.price {
             for (name, value) in [
@@ -362,6 +368,7 @@ mod tests {
             ("timeout_seconds", |s| s.timeout_seconds = f64::INFINITY),
             ("backoff_seconds", |s| s.backoff_seconds = -1.0),
             ("concurrency", |s| s.concurrency = 0),
+            ("concurrency", |s| s.concurrency = 100_000),
             ("price.output_per_million", |s| {
                 s.price = Some(Price {
                     input_per_million: 1.0,

@@ -4,6 +4,7 @@
 //! directory. Callers change a loaded configuration only through its `with_*` methods, which keep
 //! the resolved copy written into the run directory true.
 
+pub mod bounds;
 mod llm;
 mod raw;
 mod world;
@@ -36,6 +37,17 @@ pub struct Config {
     plugins: BTreeMap<String, PluginSpec>,
     /// The `[llm]` section, validated, its template paths resolved.
     llm: Option<LlmSettings>,
+    /// The text it was read from, to place errors found later (in the task files it names).
+    source: Source,
+}
+
+/// A field of `[experiment]` that later checks may find at fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExperimentField {
+    /// `experiment.tasks`.
+    Tasks,
+    /// `experiment.only`.
+    Only,
 }
 
 /// Reads and validates a configuration file.
@@ -53,13 +65,7 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
     } else {
         base
     };
-    if *file.experiment.trials.get_ref() == 0 {
-        return Err(source.error(
-            &file.experiment.trials,
-            "experiment.trials",
-            "must be at least 1",
-        ));
-    }
+    check_experiment(source, &file)?;
     let mut settings = trial_settings(source, &file)?;
     settings.world = world::resolve(source, &mut file.world)?;
     file.skills.follow_observation(settings.world.observation);
@@ -74,7 +80,14 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
     Ok(Config {
         llm,
         plugins,
-        task_paths: file.experiment.tasks.iter().map(|t| base.join(t)).collect(),
+        task_paths: file
+            .experiment
+            .tasks
+            .get_ref()
+            .iter()
+            .map(|t| base.join(t))
+            .collect(),
+        source: source.clone(),
         output: base.join(&file.experiment.output),
         path: path.to_path_buf(),
         settings,
@@ -82,53 +95,87 @@ pub fn from_source(source: &Source, path: &Path) -> Result<Config, SourceError> 
     })
 }
 
-/// The loop's settings from `[limits]` and `[images]`.
+/// `[experiment]`'s name (used in a path) and counts.
+fn check_experiment(source: &Source, file: &ConfigFile) -> Result<(), SourceError> {
+    let experiment = &file.experiment;
+    if !crate::safe_name::is_safe(experiment.name.get_ref()) {
+        return Err(source.error(
+            &experiment.name,
+            "experiment.name",
+            format!("the name {}", crate::safe_name::RULE),
+        ));
+    }
+    bounds::checked(
+        source,
+        &experiment.trials,
+        "experiment.trials",
+        bounds::TRIALS,
+    )?;
+    bounds::checked(
+        source,
+        &experiment.workers,
+        "experiment.workers",
+        bounds::WORKERS,
+    )?;
+    Ok(())
+}
+
+/// The loop's settings from `[limits]` and `[images]`, every number checked against its range
+/// ([`bounds`]).
 fn trial_settings(source: &Source, file: &ConfigFile) -> Result<TrialSettings, SourceError> {
     let limits = &file.limits;
-    if *limits.max_rounds.get_ref() == 0 {
-        return Err(source.error(
+    let ticks = |seconds: &Spanned<f64>, field: &str| -> Result<u32, SourceError> {
+        let value = bounds::checked(source, seconds, field, bounds::ATTEMPT_SECONDS)?;
+        Ok((value * f64::from(CONTROL_HZ)).round() as u32)
+    };
+    let far = bounds::checked(source, &limits.far, "limits.far", bounds::FAR)?;
+    let start_jitter = bounds::checked(
+        source,
+        &limits.start_jitter,
+        "limits.start_jitter",
+        bounds::START_JITTER,
+    )?;
+    let mut settings = TrialSettings {
+        max_rounds: bounds::checked(
+            source,
             &limits.max_rounds,
             "limits.max_rounds",
-            "must be at least 1",
-        ));
-    }
-    let ticks = |seconds: &Spanned<f64>, field: &str| -> Result<u32, SourceError> {
-        let value = *seconds.get_ref();
-        if value.is_finite() && value > 0.0 && value <= 3600.0 {
-            Ok((value * f64::from(CONTROL_HZ)).round() as u32)
-        } else {
-            Err(source.error(seconds, field, "must be a number of seconds in (0, 3600]"))
-        }
-    };
-    let size = *file.images.size.get_ref();
-    if !(16..=1024).contains(&size) {
-        return Err(source.error(
-            &file.images.size,
-            "images.size",
-            "must be 16 to 1024 pixels",
-        ));
-    }
-    let mut settings = TrialSettings {
-        max_rounds: *limits.max_rounds.get_ref(),
-        max_format_failures: limits.max_format_failures.max(1),
-        start_jitter: limits.start_jitter.max(0.0),
+            bounds::ROUNDS,
+        )?,
+        max_format_failures: bounds::checked(
+            source,
+            &limits.max_format_failures,
+            "limits.max_format_failures",
+            bounds::FORMAT_FAILURES,
+        )?,
+        start_jitter,
         images: ImageSettings {
             views: file.images.views,
-            size,
+            size: bounds::checked(source, &file.images.size, "images.size", bounds::IMAGE_SIZE)?,
             top_down: file.images.top_down,
         },
         ..TrialSettings::default()
     };
-    if limits.start_jitter == 0.0 {
+    if start_jitter == 0.0 {
         settings.start_yaw_jitter = 0.0;
     }
-    settings.distance.far = limits.far;
-    settings.distance.near = limits.near;
-    settings.execution.attempts = limits.attempts.max(1);
-    settings.execution.put_attempts = limits.put_attempts.max(1);
-    settings.execution.navigation_ticks =
-        ticks(&limits.navigation_seconds, "limits.navigation_seconds")?;
-    settings.execution.manipulation_ticks =
+    settings.distance.far = far;
+    settings.distance.near = bounds::checked(source, &limits.near, "limits.near", 0.0..=far)?;
+    let execution = &mut settings.execution;
+    execution.attempts = bounds::checked(
+        source,
+        &limits.attempts,
+        "limits.attempts",
+        bounds::ATTEMPTS,
+    )?;
+    execution.put_attempts = bounds::checked(
+        source,
+        &limits.put_attempts,
+        "limits.put_attempts",
+        bounds::ATTEMPTS,
+    )?;
+    execution.navigation_ticks = ticks(&limits.navigation_seconds, "limits.navigation_seconds")?;
+    execution.manipulation_ticks =
         ticks(&limits.manipulation_seconds, "limits.manipulation_seconds")?;
     Ok(settings)
 }
@@ -172,7 +219,7 @@ impl Config {
 
     /// The experiment's name (the run directory's name).
     pub fn name(&self) -> &str {
-        &self.file.experiment.name
+        self.file.experiment.name.get_ref()
     }
 
     /// The task files and directories, resolved.
@@ -197,13 +244,28 @@ impl Config {
 
     /// The task ids to run (empty: all).
     pub fn only(&self) -> &[String] {
-        &self.file.experiment.only
+        self.file.experiment.only.get_ref()
+    }
+
+    /// An error about `field` of `[experiment]`, at its place in the file.
+    pub fn error(&self, field: ExperimentField, message: impl Into<String>) -> SourceError {
+        let experiment = &self.file.experiment;
+        let (span, name) = match field {
+            ExperimentField::Tasks => (experiment.tasks.span(), "experiment.tasks"),
+            ExperimentField::Only => (experiment.only.span(), "experiment.only"),
+        };
+        self.source.error_at(span, name, message)
     }
 
     /// Trials at once as written (0: decided by the experiment, see
     /// [`super::Experiment::workers`]).
     pub fn workers(&self) -> u32 {
-        self.file.experiment.workers
+        *self.file.experiment.workers.get_ref()
+    }
+
+    /// Whether `workers` may exceed the cores (`experiment.oversubscribe`).
+    pub fn oversubscribe(&self) -> bool {
+        self.file.experiment.oversubscribe
     }
 
     /// The planner's name as written: a built-in planner or a `[plugins.*]` entry.
@@ -293,9 +355,15 @@ impl Config {
         Some(self)
     }
 
+    /// This configuration with `experiment.oversubscribe` set: `workers` may exceed the cores.
+    pub fn with_oversubscribe(mut self, oversubscribe: bool) -> Config {
+        self.file.experiment.oversubscribe = oversubscribe;
+        self
+    }
+
     /// This configuration running `workers` trials at once (0: decided by the experiment).
     pub fn with_workers(mut self, workers: u32) -> Config {
-        self.file.experiment.workers = workers;
+        self.file.experiment.workers = Spanned::new(0..0, workers);
         self
     }
 }

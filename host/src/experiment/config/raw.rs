@@ -49,9 +49,9 @@ pub(crate) struct ConfigFile {
 #[serde(deny_unknown_fields)]
 pub(crate) struct ExperimentSection {
     /// Name of the experiment (the run directory's name).
-    pub(crate) name: String,
+    pub(crate) name: Spanned<String>,
     /// Task files or directories of task files.
-    pub(crate) tasks: Vec<String>,
+    pub(crate) tasks: Spanned<Vec<String>>,
     /// Trials per task (EMMOE: 3).
     #[serde(default = "default_trials")]
     pub(crate) trials: Spanned<u32>,
@@ -62,15 +62,26 @@ pub(crate) struct ExperimentSection {
     #[serde(default = "default_output")]
     pub(crate) output: String,
     /// Only run tasks whose id is listed (default: all).
-    #[serde(default)]
-    pub(crate) only: Vec<String>,
+    #[serde(default = "default_only")]
+    pub(crate) only: Spanned<Vec<String>>,
     /// Trials run at once, each worker with its own planner and skills (0: one per core).
+    #[serde(default = "default_workers")]
+    pub(crate) workers: Spanned<u32>,
+    /// Whether `workers` may exceed the cores (for planners that mostly wait on a server).
     #[serde(default)]
-    pub(crate) workers: u32,
+    pub(crate) oversubscribe: bool,
 }
 
 fn default_trials() -> Spanned<u32> {
     unwritten(3)
+}
+
+fn default_only() -> Spanned<Vec<String>> {
+    unwritten(Vec::new())
+}
+
+fn default_workers() -> Spanned<u32> {
+    unwritten(0)
 }
 
 fn default_output() -> String {
@@ -187,21 +198,21 @@ pub(crate) struct LimitsSection {
     /// Most rounds per trial.
     pub(crate) max_rounds: Spanned<u32>,
     /// Unparseable answers allowed in one round before a forced End.
-    pub(crate) max_format_failures: u32,
+    pub(crate) max_format_failures: Spanned<u32>,
     /// Attempts for go to, pick, open, close.
-    pub(crate) attempts: u32,
+    pub(crate) attempts: Spanned<u32>,
     /// Attempts for put.
-    pub(crate) put_attempts: u32,
+    pub(crate) put_attempts: Spanned<u32>,
     /// Time budget of one navigation attempt, simulated seconds.
     pub(crate) navigation_seconds: Spanned<f64>,
     /// Time budget of one manipulation attempt, simulated seconds.
     pub(crate) manipulation_seconds: Spanned<f64>,
     /// D1 distance, m.
-    pub(crate) far: f64,
+    pub(crate) far: Spanned<f64>,
     /// D2 distance, m.
-    pub(crate) near: f64,
+    pub(crate) near: Spanned<f64>,
     /// Random offset of the robot's start position, m (0 for none).
-    pub(crate) start_jitter: f64,
+    pub(crate) start_jitter: Spanned<f64>,
 }
 
 /// Control ticks as simulated seconds.
@@ -216,14 +227,14 @@ impl Default for LimitsSection {
         let execution = settings.execution;
         LimitsSection {
             max_rounds: unwritten(settings.max_rounds),
-            max_format_failures: settings.max_format_failures,
-            attempts: execution.attempts,
-            put_attempts: execution.put_attempts,
+            max_format_failures: unwritten(settings.max_format_failures),
+            attempts: unwritten(execution.attempts),
+            put_attempts: unwritten(execution.put_attempts),
             navigation_seconds: unwritten(seconds(execution.navigation_ticks)),
             manipulation_seconds: unwritten(seconds(execution.manipulation_ticks)),
-            far: settings.distance.far,
-            near: settings.distance.near,
-            start_jitter: settings.start_jitter,
+            far: unwritten(settings.distance.far),
+            near: unwritten(settings.distance.near),
+            start_jitter: unwritten(settings.start_jitter),
         }
     }
 }
