@@ -16,6 +16,7 @@ mod images;
 mod llm;
 mod native;
 mod perception;
+mod plugin_text;
 mod process;
 mod process_pick;
 mod replay;

@@ -9,6 +9,7 @@
 //! recomputed from committed journals.
 
 mod attempt;
+pub mod bounded;
 pub mod record;
 
 pub use attempt::{AttemptEnd, AttemptLog, Execution, Rejection};
@@ -45,11 +46,19 @@ pub struct Ask {
     pub prompt: String,
     /// The planner's answer (`None`: the planner failed instead of answering).
     pub response: Option<String>,
+    /// How many bytes of the answer were cut off before it was parsed (it was longer than
+    /// [`bounded::MAX_ANSWER_BYTES`]); absent when none.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub response_cut: usize,
     /// Why it could not be parsed.
     pub parse_error: Option<String>,
     /// What the answer cost, when the planner reports usage.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub usage: Option<Usage>,
+}
+
+fn is_zero(count: &usize) -> bool {
+    *count == 0
 }
 
 /// What the names of a subtask resolved to, by scene names: the entities acted on when the

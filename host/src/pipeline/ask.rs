@@ -4,7 +4,7 @@
 
 use super::contained;
 use super::feedback::sentence;
-use crate::journal::{Ask, EndReason};
+use crate::journal::{Ask, EndReason, bounded};
 use homie_metrics::ErrorCode;
 use homie_plugin_api::text::{ParsedResponse, parse_response, render_instruction};
 use homie_plugin_api::{
@@ -59,12 +59,13 @@ pub fn ask(planner: &mut dyn Planner, question: &Question<'_>) -> Asked {
     for reask in 0..question.max_format_failures {
         let request = request(question, reask, feedback.clone());
         let prompt = request.prompt.user.clone();
-        let answer = match contained(|| planner.plan(&request)) {
+        let mut answer = match contained(|| planner.plan(&request)) {
             Ok(answer) => answer,
             Err(reason) => {
                 asks.push(Ask {
                     prompt,
                     response: None,
+                    response_cut: 0,
                     parse_error: None,
                     usage: None,
                 });
@@ -75,6 +76,7 @@ pub fn ask(planner: &mut dyn Planner, question: &Question<'_>) -> Asked {
                 };
             }
         };
+        let response_cut = bounded::cut(&mut answer.text, bounded::MAX_ANSWER_BYTES);
         let parsed = parse(&answer);
         let parse_error = match &parsed {
             Ok(_) => None,
@@ -86,6 +88,7 @@ pub fn ask(planner: &mut dyn Planner, question: &Question<'_>) -> Asked {
         asks.push(Ask {
             prompt,
             response: Some(answer.text),
+            response_cut,
             parse_error,
             usage: answer.usage,
         });

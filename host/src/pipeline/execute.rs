@@ -6,7 +6,7 @@ use super::contained;
 use super::feedback::sentence;
 use super::sense::Sensing;
 use super::verify::{Baseline, SuccessCriteria, verify};
-use crate::journal::{AttemptEnd, AttemptLog, Execution};
+use crate::journal::{AttemptEnd, AttemptLog, Execution, bounded};
 use crate::plugins::guarded;
 use crate::world::{CommandReport, EntityId, World};
 use homie_metrics::ErrorCode;
@@ -254,7 +254,8 @@ fn run_attempt(
         }
     }
     if let Err(panic) = guarded(|| skill.end()) {
-        log.reason.get_or_insert(panic);
+        log.reason
+            .get_or_insert_with(|| bounded::noted(panic, bounded::MAX_REASON_BYTES));
     }
     world.end_attempt();
     log.reset_ticks = reset_arm(world, job.limits.reset_ticks);
@@ -319,7 +320,7 @@ fn drive(
             }
             SkillStatus::Failed(reason) => {
                 log.end = AttemptEnd::Failed;
-                log.reason = Some(reason);
+                log.reason = Some(bounded::noted(reason, bounded::MAX_REASON_BYTES));
                 return;
             }
         }

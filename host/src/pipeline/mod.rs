@@ -12,10 +12,14 @@ pub mod feedback;
 pub mod sense;
 pub mod verify;
 
+use crate::journal::bounded;
 use crate::plugins::guarded;
 use homie_plugin_api::PluginError;
 
-/// Runs a plugin call, turning both its error and its panic into the reason recorded.
+/// Runs a plugin call, turning both its error and its panic into the reason recorded (within
+/// [`bounded::MAX_REASON_BYTES`]).
 pub(crate) fn contained<T>(call: impl FnOnce() -> Result<T, PluginError>) -> Result<T, String> {
-    guarded(call).and_then(|result| result.map_err(|error| error.to_string()))
+    guarded(call)
+        .and_then(|result| result.map_err(|error| error.to_string()))
+        .map_err(|reason| bounded::noted(reason, bounded::MAX_REASON_BYTES))
 }

@@ -152,6 +152,12 @@ impl SkillSet {
         let mut loaded: Vec<LoadedSkill> = Vec::new();
         for skill in skills {
             let info = guarded(|| skill.info()).map_err(PluginError::Skill)?;
+            if let Some(problem) = homie_plugin_api::text::names::problem(&info.name) {
+                let shown = crate::journal::bounded::noted(info.name, 80);
+                return Err(PluginError::Skill(format!(
+                    "a skill reports the model name {shown:?}, which {problem}"
+                )));
+            }
             loaded.push(LoadedSkill { info, skill });
         }
         let mut bound = BTreeMap::new();

@@ -13,7 +13,7 @@ pub use settings::{ImageSettings, TrialSettings};
 use crate::goals::evaluate;
 use crate::journal::round4;
 use crate::journal::{
-    self, Ask, EndReason, Execution, GroundingRecord, JournalLine, Rejection, RoundRecord,
+    self, Ask, EndReason, Execution, GroundingRecord, JournalLine, Rejection, RoundRecord, bounded,
 };
 use crate::observe::{inventory, observe};
 use crate::pipeline::ask::{Asked, Question, ask};
@@ -150,13 +150,16 @@ impl<'a> Trial<'a> {
         );
         let models = skills.models();
         let system = system_prompt(&models);
-        let info = guarded(|| planner.info()).unwrap_or_else(|panic| PlannerInfo {
+        let mut info = guarded(|| planner.info()).unwrap_or_else(|panic| PlannerInfo {
             name: format!("unknown ({panic})"),
             version: String::new(),
             api_version: homie_plugin_api::API_VERSION,
             privileged: false,
             goal_informed: false,
         });
+        for text in [&mut info.name, &mut info.version] {
+            *text = bounded::noted(std::mem::take(text), bounded::MAX_NAME_BYTES);
+        }
         let journal = vec![JournalLine::Start {
             task: task.id.clone(),
             trial: spec.trial,

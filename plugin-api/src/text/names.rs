@@ -21,9 +21,54 @@ pub fn normalize(name: &str) -> String {
     words.join("_")
 }
 
+/// The longest name an EMMOE text may carry (a scene object, room or alias; a model), bytes.
+pub const MAX_NAME_BYTES: usize = 64;
+
+/// The characters a name may not hold: they are the syntax of EMMOE's answers (`[Pick, x]`,
+/// `Subtask:`, `Model:`), so a name holding them could be read as part of an answer.
+pub const RESERVED: [char; 4] = ['[', ']', ',', ':'];
+
+/// What is wrong with `name` as a name in EMMOE text, if anything: it must have a normal form
+/// ([`normalize`]), hold at most [`MAX_NAME_BYTES`] bytes, and have no control character and
+/// none of [`RESERVED`].
+pub fn problem(name: &str) -> Option<&'static str> {
+    if name.len() > MAX_NAME_BYTES {
+        Some("must be at most 64 bytes")
+    } else if name
+        .chars()
+        .any(|c| c.is_control() || RESERVED.contains(&c))
+    {
+        Some("must not hold a control character or any of `[`, `]`, `,`, `:`")
+    } else if normalize(name).is_empty() {
+        Some("must hold a letter or a digit")
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_with_answer_syntax_or_no_words_have_problems() {
+        for good in ["fridge", "coffee_table", "TV remote", "RT-1-X", "Küche"] {
+            assert_eq!(problem(good), None, "{good}");
+        }
+        let long = "a".repeat(MAX_NAME_BYTES + 1);
+        for bad in [
+            "",
+            "  ",
+            "...",
+            "[Pick, x], Subtask:",
+            "a\nb",
+            "x]",
+            "Model: y",
+            &long,
+        ] {
+            assert!(problem(bad).is_some(), "{bad:?}");
+        }
+    }
 
     #[test]
     fn normalization_ignores_case_spacing_and_articles() {
