@@ -125,3 +125,49 @@ fn a_faulty_planner_aborts_only_its_trial() {
     assert_eq!(report.overall.aborted, 2);
     assert_eq!(report.overall.sr, Some(0.0));
 }
+
+/// The built-in navigation, which fails as a plugin at the tick it would report done: the
+/// robot is where it should be, but the skill faulted.
+struct LateFaultNavigate(Box<dyn Skill>);
+
+impl Skill for LateFaultNavigate {
+    fn info(&self) -> SkillInfo {
+        self.0.info()
+    }
+    fn begin(&mut self, request: &SkillRequest) -> Result<(), PluginError> {
+        self.0.begin(request)
+    }
+    fn step(&mut self, observation: &SkillObservation) -> Result<SkillCommand, PluginError> {
+        let command = self.0.step(observation)?;
+        if command.status == homie_plugin_api::SkillStatus::Done {
+            return Err(PluginError::Internal("late fault".to_string()));
+        }
+        Ok(command)
+    }
+}
+
+#[test]
+fn an_attempt_whose_skill_faulted_fails_whatever_the_world_shows() {
+    let navigate = homie_skills::builtin_skill("navigate").expect("built in");
+    let mut skills = skills_with(Action::GoTo, Box::new(LateFaultNavigate(navigate)));
+    let answers = vec![answer("[Go to, sofa]"), answer("[End]")];
+    let output = run_scripted(
+        &bundled_task("t001"),
+        answers,
+        &mut skills,
+        exact_settings(),
+    );
+    let execution = rounds(&output)[0].execution.clone().expect("executed");
+    for attempt in &execution.attempts {
+        assert_eq!(attempt.end, AttemptEnd::PluginError);
+        assert_eq!(
+            attempt.reason.as_deref(),
+            Some("plugin failure: late fault")
+        );
+        assert!(
+            !attempt.success,
+            "a faulted attempt is no success: {attempt:?}"
+        );
+    }
+    assert!(!execution.success);
+}

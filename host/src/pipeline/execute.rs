@@ -274,7 +274,9 @@ fn run_attempt(
         job.criteria,
     );
     match verdict {
-        Ok(()) => log.success = true,
+        // A skill that failed as a plugin (an error, a panic, a crash) fails its attempt,
+        // whatever state the world was left in.
+        Ok(()) => log.success = log.end != AttemptEnd::PluginError,
         Err(reason) => {
             if log.end == AttemptEnd::Done || log.reason.is_none() {
                 log.reason = Some(reason);

@@ -2,7 +2,9 @@
 //!
 //! Every error names the file, line and field ([`SourceError`]).
 
+pub mod bounds;
 pub mod format;
+mod layout;
 pub mod model;
 
 pub use model::{
@@ -13,6 +15,7 @@ pub use model::{
 use crate::source::{Source, SourceError};
 use format::{BoxEntry, FurnitureEntry, JointEntry, ObjectEntry, SceneFile};
 use homie_plugin_api::JointKind;
+use homie_plugin_api::text::names;
 use std::collections::BTreeMap;
 use std::path::Path;
 use toml::Spanned;
@@ -27,6 +30,7 @@ pub fn parse(source: &Source) -> Result<Scene, SourceError> {
     let file: SceneFile = source.parse()?;
     Validator {
         source,
+        size: [0.0; 2],
         names: BTreeMap::new(),
     }
     .scene(file)
@@ -34,6 +38,8 @@ pub fn parse(source: &Source) -> Result<Scene, SourceError> {
 
 struct Validator<'a> {
     source: &'a Source,
+    /// The floor's extent (once checked).
+    size: [f64; 2],
     /// Lower-cased names already used, for uniqueness.
     names: BTreeMap<String, String>,
 }
@@ -45,8 +51,8 @@ impl Validator<'_> {
 
     fn unique_name(&mut self, name: &Spanned<String>, field: &str) -> Result<String, SourceError> {
         let text = name.get_ref().trim().to_string();
-        if text.is_empty() {
-            return Err(self.fail(name, field, "name must not be empty"));
+        if let Some(problem) = names::problem(&text) {
+            return Err(self.fail(name, field, format!("a name {problem}")));
         }
         if let Some(kind) = self.names.get(&text.to_lowercase()) {
             return Err(self.fail(
@@ -61,8 +67,27 @@ impl Validator<'_> {
 
     fn scene(mut self, file: SceneFile) -> Result<Scene, SourceError> {
         let size = *file.scene.size.get_ref();
-        if !(size[0] > 0.0 && size[1] > 0.0 && size.iter().all(|v| v.is_finite())) {
-            return Err(self.fail(&file.scene.size, "scene.size", "must be two positive sizes"));
+        if !size.iter().all(|v| *v > 0.0 && *v <= bounds::MAX_SIDE) {
+            return Err(self.fail(
+                &file.scene.size,
+                "scene.size",
+                format!("must be two sizes in (0, {}] m", bounds::MAX_SIDE),
+            ));
+        }
+        if !(file.scene.wall_height > 0.0 && file.scene.wall_height <= bounds::MAX_WALL_HEIGHT) {
+            return Err(self.fail(
+                &file.scene.size,
+                "scene.wall_height",
+                format!("must be in (0, {}] m", bounds::MAX_WALL_HEIGHT),
+            ));
+        }
+        self.size = size;
+        if let Some(list) = bounds::too_many(&file) {
+            return Err(self.source.error_at(
+                list.span,
+                list.field,
+                format!("{} entries, more than the {} allowed", list.count, list.max),
+            ));
         }
         let start = *file.robot.start.get_ref();
         if !start.iter().all(|v| v.is_finite())
@@ -78,7 +103,11 @@ impl Validator<'_> {
         let mut rooms = Vec::new();
         for entry in &file.rooms {
             let name = self.unique_name(&entry.name, "room.name")?;
+            self.aliases(&entry.aliases, &entry.name, "room.aliases")?;
             let max = *entry.max.get_ref();
+            if !(self.inside(entry.min, 0.0) && self.inside(max, 0.0)) {
+                return Err(self.fail(&entry.max, "room.max", "must lie inside the scene"));
+            }
             if !(entry.min[0] < max[0] && entry.min[1] < max[1]) {
                 return Err(self.fail(
                     &entry.max,
@@ -98,12 +127,18 @@ impl Validator<'_> {
             let from = *entry.from.get_ref();
             let (dx, dy) = (entry.to[0] - from[0], entry.to[1] - from[1]);
             let length = dx.hypot(dy);
-            if !(length > 1e-6 && entry.thickness > 0.0) {
+            if !(entry.thickness > 0.0 && entry.thickness <= bounds::MAX_WALL_THICKNESS) {
                 return Err(self.fail(
                     &entry.from,
-                    "wall.from",
-                    "wall must have a length and a positive thickness",
+                    "wall.thickness",
+                    format!("must be in (0, {}] m", bounds::MAX_WALL_THICKNESS),
                 ));
+            }
+            if !(self.inside(from, entry.thickness) && self.inside(entry.to, entry.thickness)) {
+                return Err(self.fail(&entry.from, "wall.from", "must lie inside the scene"));
+            }
+            if length <= 1e-6 {
+                return Err(self.fail(&entry.from, "wall.from", "a wall must have a length"));
             }
             let height = file.scene.wall_height;
             walls.push(WorldBox {
@@ -124,8 +159,8 @@ impl Validator<'_> {
         for entry in &file.objects {
             objects.push(self.object(entry, &furniture)?);
         }
-        Ok(Scene {
-            name: file.scene.name,
+        let scene = Scene {
+            name: file.scene.name.clone(),
             file: self.source.file.clone(),
             size,
             wall_height: file.scene.wall_height,
@@ -134,7 +169,78 @@ impl Validator<'_> {
             walls,
             furniture,
             objects,
-        })
+        };
+        match layout::problem(&scene) {
+            None => Ok(scene),
+            Some(problem) => Err(self.layout_error(&file, &scene, problem)),
+        }
+    }
+
+    /// The error of a layout problem, at the piece it is about.
+    fn layout_error(
+        &self,
+        file: &SceneFile,
+        scene: &Scene,
+        problem: layout::Problem,
+    ) -> SourceError {
+        let furniture = |i: usize| &scene.furniture[i].name;
+        match problem {
+            layout::Problem::FurnitureInWall(i) => self.fail(
+                &file.furniture[i].name,
+                "furniture.position",
+                format!("`{}` sinks into a wall", furniture(i)),
+            ),
+            layout::Problem::FurnitureInFurniture(i, other) => self.fail(
+                &file.furniture[i].name,
+                "furniture.position",
+                format!("`{}` sinks into `{}`", furniture(i), furniture(other)),
+            ),
+            layout::Problem::StartBlocked(what) => self.fail(
+                &file.robot.start,
+                "robot.start",
+                match what {
+                    Some(i) => format!("the robot's base at its start overlaps `{}`", furniture(i)),
+                    None => "the robot's base at its start overlaps a wall".to_string(),
+                },
+            ),
+            layout::Problem::ObjectInObject(i, other) => self.fail(
+                &file.objects[i].name,
+                "object.at",
+                format!(
+                    "`{}` sinks into `{}` on the same surface",
+                    scene.objects[i].name, scene.objects[other].name
+                ),
+            ),
+        }
+    }
+
+    /// Whether `p` lies on the floor, or at most `margin` beyond its edges.
+    fn inside(&self, p: [f64; 2], margin: f64) -> bool {
+        (0..2).all(|k| p[k] >= -margin - 1e-9 && p[k] <= self.size[k] + margin + 1e-9)
+    }
+
+    /// Checks the aliases of the entry named at `at`: each a valid name.
+    fn aliases<T>(
+        &self,
+        aliases: &[String],
+        at: &Spanned<T>,
+        field: &str,
+    ) -> Result<(), SourceError> {
+        match aliases
+            .iter()
+            .find_map(|alias| names::problem(alias.trim()))
+        {
+            Some(problem) => Err(self.fail(at, field, format!("an alias {problem}"))),
+            None => Ok(()),
+        }
+    }
+
+    /// Checks a category (planners read it as a name).
+    fn category<T>(&self, category: &str, at: &Spanned<T>, field: &str) -> Result<(), SourceError> {
+        match names::problem(category.trim()) {
+            Some(problem) => Err(self.fail(at, field, format!("a category {problem}"))),
+            None => Ok(()),
+        }
     }
 
     fn boxes(
@@ -187,6 +293,15 @@ impl Validator<'_> {
 
     fn furniture(&mut self, entry: &FurnitureEntry) -> Result<Furniture, SourceError> {
         let name = self.unique_name(&entry.name, "furniture.name")?;
+        self.aliases(&entry.aliases, &entry.name, "furniture.aliases")?;
+        self.category(&entry.category, &entry.name, "furniture.category")?;
+        if !self.inside(entry.position, 0.0) {
+            return Err(self.fail(
+                &entry.name,
+                "furniture.position",
+                format!("`{name}` must stand inside the scene"),
+            ));
+        }
         let affordances = self.affordances(&entry.affordances, "furniture.affordances")?;
         if affordances.graspable {
             return Err(self.fail(
@@ -329,11 +444,21 @@ impl Validator<'_> {
             ));
         }
         let parts = self.boxes(entry.parts.get_ref(), &entry.parts, "furniture.joint.parts")?;
-        if parts.is_empty() || entry.mass <= 0.0 {
+        if parts.is_empty() {
             return Err(self.fail(
                 &entry.parts,
                 "furniture.joint.parts",
-                format!("joint of `{owner}` needs at least one part and a positive mass"),
+                format!("joint of `{owner}` needs at least one part"),
+            ));
+        }
+        if !(entry.mass > 0.0 && entry.mass <= bounds::MAX_LINK_MASS) {
+            return Err(self.fail(
+                &entry.parts,
+                "furniture.joint.mass",
+                format!(
+                    "joint of `{owner}`: must be in (0, {}] kg",
+                    bounds::MAX_LINK_MASS
+                ),
             ));
         }
         Ok(JointDef {
@@ -355,6 +480,8 @@ impl Validator<'_> {
         furniture: &[Furniture],
     ) -> Result<SceneObject, SourceError> {
         let name = self.unique_name(&entry.name, "object.name")?;
+        self.aliases(&entry.aliases, &entry.name, "object.aliases")?;
+        self.category(&entry.category, &entry.name, "object.category")?;
         let size = *entry.size.get_ref();
         if !size.iter().all(|v| *v > 0.0 && v.is_finite()) {
             return Err(self.fail(
@@ -378,11 +505,14 @@ impl Validator<'_> {
                 ));
             }
         };
-        if entry.mass <= 0.0 {
+        if !(entry.mass > 0.0 && entry.mass <= bounds::MAX_OBJECT_MASS) {
             return Err(self.fail(
                 &entry.name,
                 "object.mass",
-                format!("object `{name}` needs a positive mass"),
+                format!(
+                    "object `{name}`: must be in (0, {}] kg",
+                    bounds::MAX_OBJECT_MASS
+                ),
             ));
         }
         let affordances = self.affordances(&entry.affordances, "object.affordances")?;

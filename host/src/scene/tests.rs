@@ -168,3 +168,164 @@ fn missing_and_mistyped_fields_are_located() {
     let err = parse_text(&text).expect_err("bad size");
     assert_eq!((err.line, err.field.as_str()), (4, "scene.size"), "{err}");
 }
+
+#[test]
+fn non_finite_geometry_is_refused_where_it_is_written() {
+    let cases = [
+        (
+            "position = [3.0, 1.5]",
+            "position = [nan, 1.5]",
+            "furniture.position",
+        ),
+        (
+            "at = [0.1, 0.0]",
+            "at = [0.1, 0.0]\nmass = nan",
+            "object.mass",
+        ),
+        (
+            "size = [4.0, 3.0]",
+            "size = [4.0, 3.0]\nwall_height = inf",
+            "scene.wall_height",
+        ),
+        (
+            "closed_at = 0.05",
+            "closed_at = -inf",
+            "furniture.joint.closed_at",
+        ),
+    ];
+    for (old, new, field) in cases {
+        let text = VALID.replace(old, new);
+        let marker = new.lines().last().expect("a line");
+        expect_error(&text, marker, field, "must be a finite number");
+    }
+}
+
+#[test]
+fn sizes_masses_and_positions_out_of_range_are_refused() {
+    let cases = [
+        (
+            "size = [4.0, 3.0]",
+            "size = [10000.0, 10000.0]",
+            "size = [10000",
+            "scene.size",
+        ),
+        (
+            "size = [4.0, 3.0]",
+            "size = [4.0, 3.0]\nwall_height = 0.0",
+            "size = [4.0",
+            "scene.wall_height",
+        ),
+        (
+            "at = [0.1, 0.0]",
+            "at = [0.1, 0.0]\nmass = 1e6",
+            "name = \"apple\"",
+            "object.mass",
+        ),
+        (
+            "at = [0.1, 0.0]",
+            "at = [0.1, 0.0]\nmass = -1.0",
+            "name = \"apple\"",
+            "object.mass",
+        ),
+        (
+            "position = [3.0, 1.5]",
+            "position = [30.0, 1.5]",
+            "name = \"table\"",
+            "furniture.position",
+        ),
+        (
+            "to = [4.0, 0.0]",
+            "to = [40.0, 0.0]",
+            "from = [0.0, 0.0]",
+            "wall.from",
+        ),
+        (
+            "to = [4.0, 0.0]",
+            "to = [4.0, 0.0]\nthickness = 5.0",
+            "from = [0.0, 0.0]",
+            "wall.thickness",
+        ),
+    ];
+    for (old, new, marker, field) in cases {
+        expect_error(&VALID.replace(old, new), marker, field, "");
+    }
+}
+
+#[test]
+fn names_holding_answer_syntax_are_refused() {
+    let object = VALID.replace("name = \"apple\"", "name = \"[Pick, x], Subtask:\"");
+    expect_error(&object, "name = \"[Pick", "object.name", "must not hold");
+    let alias = VALID.replace("aliases = [\"red_apple\"]", "aliases = [\"x]\"]");
+    expect_error(
+        &alias,
+        "name = \"apple\"",
+        "object.aliases",
+        "must not hold",
+    );
+    let category = VALID.replace("category = \"table\"", "category = \"a\\nb\"");
+    expect_error(
+        &category,
+        "name = \"table\"",
+        "furniture.category",
+        "must not hold",
+    );
+}
+
+#[test]
+fn a_layout_that_cannot_be_built_or_driven_in_is_refused() {
+    let in_wall = VALID.replace("position = [3.0, 1.5]", "position = [3.0, 0.2]");
+    expect_error(
+        &in_wall,
+        "name = \"table\"",
+        "furniture.position",
+        "sinks into a wall",
+    );
+    let stacked = VALID.replace("position = [1.0, 2.5]", "position = [3.0, 1.5]");
+    expect_error(
+        &stacked,
+        "name = \"cabinet\"",
+        "furniture.position",
+        "sinks into `table`",
+    );
+    let blocked = VALID.replace("start = [1.0, 1.0, 0.0]", "start = [3.0, 1.5, 0.0]");
+    expect_error(&blocked, "start = [3.0", "robot.start", "overlaps `table`");
+    let pear = "\n[[object]]\nname = \"pear\"\ncategory = \"pear\"\nshape = \"sphere\"\n\
+                size = [0.08, 0.08, 0.08]\non = \"table\"\nat = [0.15, 0.0]\n";
+    let crowded = format!("{VALID}{pear}");
+    expect_error(
+        &crowded,
+        "name = \"pear\"",
+        "object.at",
+        "sinks into `apple`",
+    );
+    let apart = format!(
+        "{VALID}{}",
+        pear.replace("at = [0.15, 0.0]", "at = [-0.2, 0.0]")
+    );
+    assert!(parse_text(&apart).is_ok(), "objects side by side are fine");
+    let touching = VALID.replace("position = [1.0, 2.5]", "position = [3.0, 2.6]");
+    assert!(
+        parse_text(&touching).is_ok(),
+        "furniture may touch furniture"
+    );
+}
+
+#[test]
+fn lists_longer_than_their_bound_are_refused_before_they_are_built() {
+    let start = VALID.find("[[object]]").expect("an object");
+    let object = &VALID[start..];
+    let many = format!("{VALID}{}", object.repeat(bounds::MAX_OBJECTS));
+    let err = parse_text(&many).expect_err("too many objects");
+    assert_eq!(err.field, "object", "{err}");
+    assert!(err.message.contains("more than the 1000 allowed"), "{err}");
+    let lines: Vec<&str> = many.lines().collect();
+    let last_name = lines
+        .iter()
+        .rposition(|line| *line == "name = \"apple\"")
+        .expect("a name");
+    assert_eq!(
+        err.line,
+        last_name + 1,
+        "at the first object past the bound: {err}"
+    );
+}

@@ -1,5 +1,7 @@
 //! Reading TOML data files with errors that name the file, line and field.
 
+mod fields;
+
 use serde::de::DeserializeOwned;
 use std::fmt;
 use std::ops::Range;
@@ -90,11 +92,17 @@ impl Source {
     ///
     /// An error names the field by its dotted path (`limits.far`), found from the error's
     /// position: never the offending value, which toml's own message quotes.
+    ///
+    /// Every float in the document must be finite: `nan` and `inf` are refused wherever they
+    /// are written, before the document is read as `T`.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, SourceError> {
+        if let Some((span, field)) = fields::first_non_finite(&self.text) {
+            return Err(self.error_at(span, &field, "must be a finite number"));
+        }
         toml::from_str(&self.text).map_err(|e| {
             let message = e.message().trim().to_string();
             let span = e.span().unwrap_or(0..0);
-            let field = field_of(&self.text, &span, &message);
+            let field = fields::field_of(&self.text, &span, &message);
             self.error_at(span, &field, message)
         })
     }
@@ -137,77 +145,6 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
         .map_or(before.len(), |i| before.len() - i - 1)
         + 1;
     (line, column)
-}
-
-/// The dotted path of the field a toml error is about: the key or value at its span (the
-/// innermost one containing it), and for a missing field the table's path and the field toml
-/// names. Empty when the document does not parse (a syntax error has no field).
-fn field_of(text: &str, span: &Range<usize>, message: &str) -> String {
-    let Ok(document) = toml::de::DeTable::parse(text) else {
-        return String::new();
-    };
-    let mut best: Option<(usize, String)> = None;
-    visit_table(document.get_ref(), "", span, &mut best);
-    let at = best.map(|(_, path)| path);
-    match (message.strip_prefix("missing field "), backticked(message)) {
-        (Some(_), Some(missing)) => match at {
-            Some(table) => format!("{table}.{missing}"),
-            None => missing,
-        },
-        _ => at.unwrap_or_default(),
-    }
-}
-
-/// Records in `best` the innermost key or value of `table` (under `prefix`) whose span holds
-/// `target`.
-fn visit_table(
-    table: &toml::de::DeTable<'_>,
-    prefix: &str,
-    target: &Range<usize>,
-    best: &mut Option<(usize, String)>,
-) {
-    for (key, value) in table {
-        let path = if prefix.is_empty() {
-            key.get_ref().to_string()
-        } else {
-            format!("{prefix}.{}", key.get_ref())
-        };
-        consider(key.span(), &path, target, best);
-        visit_value(value, &path, target, best);
-    }
-}
-
-fn visit_value(
-    value: &toml::Spanned<toml::de::DeValue<'_>>,
-    path: &str,
-    target: &Range<usize>,
-    best: &mut Option<(usize, String)>,
-) {
-    consider(value.span(), path, target, best);
-    match value.get_ref() {
-        toml::de::DeValue::Table(table) => visit_table(table, path, target, best),
-        toml::de::DeValue::Array(items) => {
-            for item in items {
-                visit_value(item, path, target, best);
-            }
-        }
-        _ => {}
-    }
-}
-
-fn consider(
-    span: Range<usize>,
-    path: &str,
-    target: &Range<usize>,
-    best: &mut Option<(usize, String)>,
-) {
-    let holds = span.start <= target.start
-        && target.end <= span.end
-        && span.start < span.end
-        && target.start < target.end;
-    if holds && best.as_ref().is_none_or(|(len, _)| span.len() <= *len) {
-        *best = Some((span.len(), path.to_string()));
-    }
 }
 
 /// The first `backticked` word of a message (toml names fields that way).
@@ -263,6 +200,35 @@ mod tests {
         trials: u32,
         #[serde(default)]
         name: String,
+    }
+
+    #[test]
+    fn non_finite_numbers_are_refused_wherever_they_are() {
+        for (text, line, field) in [
+            (
+                "[limits]\ntrials = 1\nname = \"a\"\nx = nan\n",
+                4,
+                "limits.x",
+            ),
+            ("limits = { trials = 1, w = [1.0, -inf] }\n", 1, "limits.w"),
+            (
+                "[[entry]]\ntrials = 1\n[[entry]]\nsize = 1e400\n",
+                4,
+                "entry.size",
+            ),
+        ] {
+            let err = Source::inline("doc.toml", text)
+                .parse::<toml::Table>()
+                .expect_err(text);
+            assert_eq!(
+                (err.line, err.field.as_str()),
+                (line, field),
+                "{text}: {err}"
+            );
+            assert_eq!(err.message, "must be a finite number");
+        }
+        let fine = Source::inline("doc.toml", "a = 1_000.5\nb = -0.0\nc = 1e300\n");
+        assert!(fine.parse::<toml::Table>().is_ok());
     }
 
     #[test]
