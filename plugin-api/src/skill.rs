@@ -468,6 +468,13 @@ pub trait Skill: Send {
 
     /// Ends the attempt (whatever its outcome); releases per-attempt state.
     fn end(&mut self) {}
+
+    /// The longest one call may take before the transport gives up on it (a process or
+    /// WebAssembly plugin's per-call deadline); `None` (the default) for a skill without one.
+    /// The host counts a failed call that took this long as a time-out.
+    fn deadline(&self) -> Option<std::time::Duration> {
+        None
+    }
 }
 
 /// A boxed skill (a `Box<dyn Skill>`, say) is a skill.
@@ -486,6 +493,10 @@ impl<T: Skill + ?Sized> Skill for Box<T> {
 
     fn end(&mut self) {
         (**self).end()
+    }
+
+    fn deadline(&self) -> Option<std::time::Duration> {
+        (**self).deadline()
     }
 }
 

@@ -260,3 +260,57 @@ fn whatever_a_plugin_starts_dies_with_it() {
         "descendants outlived their plugin: {left:?}"
     );
 }
+
+#[test]
+fn a_skill_that_keeps_timing_out_is_given_up_on() {
+    use homie::journal::AttemptEnd;
+    let dir = tempfile::tempdir().expect("tempdir");
+    let extra = format!(
+        "[skills]\ngo_to = \"hangs\"\n\n{}",
+        plugin("hangs", &fixture("hang_skill.py"), "timeout_seconds = 0.3")
+    );
+    let experiment = experiment(dir.path(), "oracle", &["t001"], 1, &extra).expect("loads");
+    let summary = run(&experiment, dir.path());
+    let record = &summary.trials[0].record;
+    assert!(
+        record.aborted.is_none(),
+        "the trial goes on: {:?}",
+        record.aborted
+    );
+    let text =
+        std::fs::read_to_string(dir.path().join("run/journals/t001-1.jsonl")).expect("the journal");
+    let journal = homie::journal::from_text(&text).expect("the journal reads");
+    let executions: Vec<_> = homie::journal::rounds(&journal)
+        .filter_map(|round| round.execution.clone())
+        .collect();
+    assert!(executions.len() >= 3, "{executions:?}");
+    let called: Vec<_> = executions[..2].iter().flat_map(|e| &e.attempts).collect();
+    assert_eq!(
+        called.len(),
+        4,
+        "two attempts in each of two subtasks: {called:?}"
+    );
+    assert!(
+        called
+            .iter()
+            .all(|a| a.end == AttemptEnd::Unresponsive && !a.success)
+    );
+    let second = called[1].reason.as_deref().unwrap_or("");
+    assert!(second.contains("no answer within 0.3 s"), "{second}");
+    assert!(
+        second.ends_with("no more attempts: the skill timed out in 2 attempts"),
+        "{second}"
+    );
+    for later in &executions[2..] {
+        assert_eq!(later.attempts.len(), 1);
+        let attempt = &later.attempts[0];
+        assert_eq!(
+            (attempt.ticks, attempt.end.clone()),
+            (0, AttemptEnd::Unresponsive)
+        );
+        assert_eq!(
+            attempt.reason.as_deref(),
+            Some("not called: the skill timed out in 2 subtasks of this trial")
+        );
+    }
+}

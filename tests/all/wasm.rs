@@ -76,10 +76,12 @@ fn a_misbehaving_component_fails_only_its_own_subtasks() {
         experiment(dir.path(), "oracle", &["t002", "t003", "t004"], &extra).expect("loads");
     let summary = run_experiment(&experiment, dir.path());
     assert_eq!(summary.trials.len(), 3, "every trial finished");
-    for (task, reason) in [
-        ("t002", "unreachable"),
-        ("t003", "memory cap of 33554432 bytes"),
-        ("t004", "deadline of 200 ms"),
+    let too_difficult = "Unable to pick, the subtask is too difficult to perform";
+    for (task, reason, feedback) in [
+        ("t002", "unreachable", too_difficult),
+        ("t003", "memory cap of 33554432 bytes", too_difficult),
+        // Time-outs are given up on after two attempts, with E's sentence.
+        ("t004", "deadline of 200 ms", "Unable to pick, time out"),
     ] {
         let trial = summary
             .trials
@@ -108,7 +110,7 @@ fn a_misbehaving_component_fails_only_its_own_subtasks() {
         assert!(record.aborted.is_none(), "{task}: {:?}", record.aborted);
         let text = journal(dir.path(), task);
         assert!(text.contains(reason), "{task}: `{reason}` recorded");
-        assert!(text.contains("Unable to pick, the subtask is too difficult to perform"));
+        assert!(text.contains(feedback), "{task}: `{feedback}` given");
     }
 }
 

@@ -26,6 +26,17 @@ pub enum AttemptEnd {
     Timeout,
     /// The skill returned an error or panicked.
     PluginError,
+    /// A call of the skill ran past its deadline ([`homie_plugin_api::Skill::deadline`]): the
+    /// plugin was killed, as for any fault.
+    Unresponsive,
+}
+
+impl AttemptEnd {
+    /// Whether the skill failed as a plugin (an error, a panic, a crash, a time-out), rather
+    /// than by its own account or the host's verdict.
+    pub fn is_fault(&self) -> bool {
+        matches!(self, AttemptEnd::PluginError | AttemptEnd::Unresponsive)
+    }
 }
 
 /// The record of one execution attempt.

@@ -331,6 +331,10 @@ impl Channel for ProcessChannel {
     fn report(&self, message: &str) {
         tracing::warn!(plugin = %self.config.name, "{message}");
     }
+
+    fn deadline(&self) -> Option<Duration> {
+        Some(self.config.call_timeout)
+    }
 }
 
 impl Open for ProcessChannel {

@@ -19,7 +19,9 @@ use crate::observe::{inventory, observe};
 use crate::pipeline::ask::{Asked, Question, ask};
 use crate::pipeline::checks::{Grounded, grounding_record, precheck, resolved_names};
 use crate::pipeline::contained;
-use crate::pipeline::execute::execute;
+use crate::pipeline::execute::{
+    MAX_UNRESPONSIVE_SUBTASKS, execute, skipped_unresponsive, timed_out,
+};
 use crate::pipeline::feedback::sentence;
 use crate::plugins::{SkillSet, guarded};
 use crate::render::Marker;
@@ -31,6 +33,7 @@ use homie_plugin_api::{
     Action, HistoryEntry, ModelInfo, Planner, PlannerInfo, RobotSpec, TrialStart,
 };
 use start::start_pose;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// A finished trial.
@@ -96,6 +99,8 @@ pub struct Trial<'a> {
     rounds_used: u32,
     pictures: Vec<TrialPicture>,
     markers: Vec<Marker>,
+    /// Per skill, the subtasks of this trial in which it timed out.
+    unresponsive: BTreeMap<String, u32>,
 }
 
 /// What the check and act stages decided about a parsed subtask.
@@ -184,6 +189,7 @@ impl<'a> Trial<'a> {
             rounds_used: 0,
             pictures: Vec::new(),
             markers: Vec::new(),
+            unresponsive: BTreeMap::new(),
         }
     }
 
@@ -330,15 +336,27 @@ impl<'a> Trial<'a> {
         };
         let settings = &self.spec.settings;
         let seed = self.spec.seed ^ u64::from(round).wrapping_mul(0xA24B_AED4_963E_E407);
-        let execution = execute(
-            &mut self.world,
-            skill.skill.as_mut(),
-            &skill.info.name,
-            &grounded,
-            &settings.execution,
-            settings.criteria,
-            seed,
-        );
+        let timeouts = self
+            .unresponsive
+            .entry(skill.info.name.clone())
+            .or_default();
+        let skipped = *timeouts >= MAX_UNRESPONSIVE_SUBTASKS;
+        let execution = if skipped {
+            skipped_unresponsive(action, &skill.info.name, *timeouts)
+        } else {
+            execute(
+                &mut self.world,
+                skill.skill.as_mut(),
+                &skill.info.name,
+                &grounded,
+                &settings.execution,
+                settings.criteria,
+                seed,
+            )
+        };
+        if !skipped && timed_out(&execution) {
+            *timeouts += 1;
+        }
         Verdict {
             grounding,
             success: execution.success,

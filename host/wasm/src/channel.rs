@@ -19,6 +19,8 @@ pub struct WasmChannel {
     label: String,
     runtime: Runtime,
     from_cache: bool,
+    /// The epoch deadline of one call.
+    deadline: std::time::Duration,
 }
 
 impl std::fmt::Debug for WasmChannel {
@@ -68,6 +70,7 @@ impl WasmChannel {
             label: format!("wasm plugin `{}`", config.name),
             runtime,
             from_cache: loaded.from_cache,
+            deadline: std::time::Duration::from_millis(config.limits.call_deadline_ms),
         })
     }
 
@@ -124,6 +127,10 @@ impl Channel for WasmChannel {
 
     fn label(&self) -> &str {
         &self.label
+    }
+
+    fn deadline(&self) -> Option<std::time::Duration> {
+        Some(self.deadline)
     }
 
     fn report(&self, message: &str) {

@@ -43,6 +43,11 @@ pub trait Channel: Send {
     fn report(&self, message: &str) {
         let _ = message;
     }
+
+    /// The deadline of one call, when the channel enforces one (see [`crate::Skill::deadline`]).
+    fn deadline(&self) -> Option<std::time::Duration> {
+        None
+    }
 }
 
 /// Why a call through a channel failed.

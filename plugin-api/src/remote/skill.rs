@@ -61,4 +61,8 @@ impl<C: Channel> Skill for RemoteSkill<C> {
     fn end(&mut self) {
         self.link.end(Method::End);
     }
+
+    fn deadline(&self) -> Option<std::time::Duration> {
+        self.link.channel().deadline()
+    }
 }
