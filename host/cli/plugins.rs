@@ -53,8 +53,10 @@ fn actions_text(actions: &[homie_plugin_api::Action]) -> String {
         .join(", ")
 }
 
-/// The table of `homie plugins list`.
+/// The table of `homie plugins list`; a failure (exit status 1) when a configured plugin is
+/// unavailable, the table still printed.
 pub(crate) fn plugins_table(config: Option<&Path>) -> Result<String, CliError> {
+    let mut unavailable = 0;
     let mut rows = vec![plugin_row(
         "name",
         "transport",
@@ -102,16 +104,25 @@ pub(crate) fn plugins_table(config: Option<&Path>) -> Result<String, CliError> {
                     &found.api_version.to_string(),
                     &found.actions_text(),
                 ),
-                Err(error) => plugin_row(
-                    name,
-                    transport,
-                    "?",
-                    "?",
-                    "?",
-                    &format!("unavailable: {error}"),
-                ),
+                Err(error) => {
+                    unavailable += 1;
+                    plugin_row(
+                        name,
+                        transport,
+                        "?",
+                        "?",
+                        "?",
+                        &format!("unavailable: {error}"),
+                    )
+                }
             });
         }
     }
-    Ok(rows.join("\n") + "\n")
+    let table = rows.join("\n") + "\n";
+    match unavailable {
+        0 => Ok(table),
+        n => Err(CliError::Failed(format!(
+            "{table}{n} configured plugin(s) unavailable\n"
+        ))),
+    }
 }

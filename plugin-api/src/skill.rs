@@ -373,6 +373,71 @@ pub struct SkillObservation {
     pub detection: Option<Detection>,
 }
 
+impl TargetState {
+    /// The first of its numbers that is not finite: the name in `names` of its position, yaw,
+    /// joint position or handle.
+    fn first_non_finite(&self, names: [&'static str; 4]) -> Option<&'static str> {
+        let handle = self.handle.unwrap_or_default();
+        let finite = [
+            all_finite(&self.position),
+            self.yaw.is_finite(),
+            self.joint_position.is_none_or(f64::is_finite),
+            all_finite(&handle),
+        ];
+        names
+            .into_iter()
+            .zip(finite)
+            .find_map(|(field, finite)| (!finite).then_some(field))
+    }
+}
+
+fn all_finite(values: &[f64]) -> bool {
+    values.iter().all(|v| v.is_finite())
+}
+
+impl SkillObservation {
+    /// The first of its numbers that is not finite, by field name (`base`, `target.position`,
+    /// `lidar.ranges`), if any. The host never sends such an observation (JSON has no
+    /// non-finite numbers, and a skill could not act on one): the attempt fails instead.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let own = [
+            ("base", all_finite(&self.base)),
+            ("base_velocity", all_finite(&self.base_velocity)),
+            ("arm", all_finite(&self.arm)),
+            ("grasp_point", all_finite(&self.grasp_point)),
+            ("lidar.angle_min", self.lidar.angle_min.is_finite()),
+            (
+                "lidar.angle_increment",
+                self.lidar.angle_increment.is_finite(),
+            ),
+            ("lidar.max_range", self.lidar.max_range.is_finite()),
+            ("lidar.ranges", all_finite(&self.lidar.ranges)),
+            (
+                "detection.score",
+                self.detection.as_ref().is_none_or(|d| d.score.is_finite()),
+            ),
+        ];
+        own.into_iter()
+            .find_map(|(field, finite)| (!finite).then_some(field))
+            .or_else(|| {
+                self.target.first_non_finite([
+                    "target.position",
+                    "target.yaw",
+                    "target.joint_position",
+                    "target.handle",
+                ])
+            })
+            .or_else(|| {
+                self.place.as_ref()?.first_non_finite([
+                    "place.position",
+                    "place.yaw",
+                    "place.joint_position",
+                    "place.handle",
+                ])
+            })
+    }
+}
+
 /// An arm command.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -503,6 +568,29 @@ impl<T: Skill + ?Sized> Skill for Box<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_first_non_finite_number_of_an_observation_is_named() {
+        let text = r#"{"tick":0,"base":[1,2,0],"base_velocity":[0,0],"arm":[0,0,0,0,0],
+            "grasp_point":[0,0,1],"gripper":{"closed":false,"holding":null,"handle":null},
+            "target":{"position":[3,0,0.5],"yaw":0,"joint_position":null,"handle":null},
+            "place":null,"lidar":{"angle_min":0,"angle_increment":0.1,"max_range":5,
+            "ranges":[1,2]}}"#;
+        let clean: SkillObservation = serde_json::from_str(text).expect("an observation");
+        assert_eq!(clean.first_non_finite(), None);
+        let mut lidar = clean.clone();
+        lidar.lidar.ranges[1] = f64::INFINITY;
+        assert_eq!(lidar.first_non_finite(), Some("lidar.ranges"));
+        let mut joint = clean.clone();
+        joint.target.joint_position = Some(f64::NAN);
+        assert_eq!(joint.first_non_finite(), Some("target.joint_position"));
+        let mut place = clean;
+        place.place = Some(TargetState {
+            handle: Some([0.0, f64::NAN, 0.0]),
+            ..place.target
+        });
+        assert_eq!(place.first_non_finite(), Some("place.handle"));
+    }
 
     #[test]
     fn grid_lookup_treats_outside_as_occupied() {

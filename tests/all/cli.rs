@@ -127,6 +127,29 @@ fn a_run_prints_trial_lines_and_the_metrics_table() {
 }
 
 #[test]
+fn plugins_list_fails_when_a_configured_plugin_is_unavailable() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let config = write(
+        dir.path(),
+        "config.toml",
+        "[experiment]\nname = \"x\"\ntasks = [\"t\"]\n\n[planner]\nname = \"gone\"\n\n\
+         [plugins.gone]\nkind = \"process\"\ncommand = \"/nonexistent/planner\"\n",
+    );
+    let out = homie(&["plugins", "list", &config]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    let row = stdout
+        .lines()
+        .find(|l| l.starts_with("gone"))
+        .expect("the entry is still listed");
+    assert!(row.contains("unavailable: "), "{row}");
+    assert!(
+        stdout.contains("1 configured plugin(s) unavailable"),
+        "{stdout}"
+    );
+}
+
+#[test]
 fn plugins_list_shows_builtins_and_configured_process_plugins() {
     let dir = tempfile::tempdir().expect("tempdir");
     let script = repo().join("plugin-api/python/examples/keypath_planner.py");

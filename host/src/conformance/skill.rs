@@ -287,26 +287,27 @@ fn run_case(
     })
 }
 
-/// Observations no skill should crash on.
+/// Observations no skill should crash on: the strangest the host may send. It never sends a
+/// number that is not finite ([`SkillObservation::first_non_finite`]), so these are finite:
+/// an empty scan, a scan all at zero or all at its maximum, positions a billion metres out,
+/// joints at their extremes. A skill may answer them with an error (the attempt fails); a
+/// panic, a crash or a hang fails the check.
 fn hostile(observation: &SkillObservation) -> Vec<(&'static str, SkillObservation)> {
-    let mut nan = observation.clone();
-    nan.base = [f64::NAN; 3];
-    nan.arm = [f64::NAN; 5];
-    nan.grasp_point = [f64::NAN; 3];
     let mut empty = observation.clone();
     empty.lidar.ranges.clear();
+    let mut blind = observation.clone();
+    let max_range = blind.lidar.max_range;
+    blind.lidar.ranges.iter_mut().for_each(|r| *r = max_range);
     let mut extreme = observation.clone();
     extreme.base = [1e12, -1e12, 1e6];
     extreme.target.position = [-1e12, 1e12, 1e9];
+    extreme.target.joint_position = Some(-1e9);
+    extreme.arm = [1e6, -1e6, 1e6, -1e6, 1e6];
     extreme.lidar.ranges.iter_mut().for_each(|r| *r = 0.0);
-    let mut infinite = observation.clone();
-    infinite.target.position = [f64::INFINITY, f64::NEG_INFINITY, 0.0];
-    infinite.target.joint_position = Some(f64::NAN);
     vec![
-        ("NaN", nan),
         ("empty lidar", empty),
+        ("lidar at its maximum", blind),
         ("extreme values", extreme),
-        ("infinities", infinite),
     ]
 }
 
@@ -606,7 +607,7 @@ fn robustness_checks(
         "hostile observations",
         crashed.is_empty(),
         if crashed.is_empty() {
-            "NaN, empty, extreme and infinite values handled".to_string()
+            "empty and saturated scans and extreme values handled".to_string()
         } else {
             crashed.join("; ")
         },

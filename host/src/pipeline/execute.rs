@@ -400,6 +400,14 @@ fn drive(
     let deadline = guarded(|| skill.deadline()).ok().flatten();
     for tick in 0..budget {
         let observation = sensing.observe(world, tick, job.target, job.place);
+        if let Some(field) = observation.first_non_finite() {
+            // Never sent: the world blew up, and no skill can act on it.
+            log.end = AttemptEnd::Failed;
+            log.reason = Some(format!(
+                "the observation's `{field}` is not finite; not sent"
+            ));
+            return;
+        }
         let command = match call_skill(deadline, || skill.step(&observation)) {
             Ok(command) => command,
             Err(fault) => {
