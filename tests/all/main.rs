@@ -15,6 +15,7 @@ mod hostile_input;
 mod images;
 mod llm;
 mod native;
+mod package;
 mod perception;
 mod plugin_text;
 mod process;
