@@ -9,6 +9,7 @@ mod error_kinds;
 mod errors;
 mod experiment;
 mod faults;
+mod fuzz;
 mod golden;
 mod header;
 mod hostile_input;

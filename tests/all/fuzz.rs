@@ -1,0 +1,294 @@
+//! Property tests over everything homie reads from outside, with generators derived from the
+//! real formats: planner answers (mutations of valid answers, EMMOE syntax inside names,
+//! unicode, huge and empty), configurations, scenes and task files (mutations of the bundled
+//! ones: numbers replaced by NaN, infinities, negative and huge values, keys dropped and
+//! duplicated, types swapped), process-protocol byte streams, and skill commands. The
+//! properties: no panic and no hang; every rejection of a well-formed TOML document names its
+//! line and field; every accepted configuration's resolved copy is accepted again.
+//!
+//! CI runs `HOMIE_FUZZ_CASES` cases per target (default 64). A long run, for example a million
+//! cases per target:
+//!
+//! ```text
+//! HOMIE_FUZZ_CASES=1000000 cargo test --release --test all -- fuzz:: --test-threads 2
+//! ```
+
+use homie::source::{Source, SourceError};
+use homie_plugin_api::protocol::Framing;
+use homie_plugin_api::stream::FrameReader;
+use homie_plugin_api::text::parse_response;
+use homie_plugin_api::{ArmCommand, GripperCommand, SkillCommand, SkillStatus};
+use homie_tests::root;
+use proptest::prelude::*;
+use std::path::Path;
+
+/// The cases per target: `HOMIE_FUZZ_CASES`, else 64.
+fn cases() -> ProptestConfig {
+    let cases = std::env::var("HOMIE_FUZZ_CASES")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(64);
+    ProptestConfig {
+        cases,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    }
+}
+
+/// Answers that parse, and the pieces hostile answers are made of.
+const ANSWERS: [&str; 4] = [
+    "Analysis: the apple is on the table.\nSubtask: [Go to, apple]\nModel: navigate",
+    "Analysis: pick it.\nSubtask: [Pick, apple]\nModel: pick",
+    "Analysis: done.\nSubtask: [Put, apple, coffee_table]\nModel: put",
+    "Subtask: [End]\nModel: None",
+];
+const PIECES: [&str; 12] = [
+    "[Pick, x], Subtask:",
+    "Subtask: [Go to, [fridge]]",
+    "Model: ",
+    "\n",
+    "]]]][[[",
+    ", , ,",
+    "Küche ☕ 冰箱",
+    "\u{0}\u{7f}\u{202e}",
+    "Analysis:",
+    "[Open, fridge]\nSubtask: [Close, fridge]",
+    "",
+    "Subtask: [",
+];
+
+/// An answer: a valid one, cut, with pieces inserted, or repeated to a huge size.
+fn answer() -> impl Strategy<Value = String> {
+    let valid = prop::sample::select(ANSWERS.to_vec());
+    let piece = prop::sample::select(PIECES.to_vec());
+    (
+        valid,
+        piece,
+        any::<prop::sample::Index>(),
+        0u8..5,
+        ".{0,40}",
+    )
+        .prop_map(|(valid, piece, at, how, noise)| {
+            let cut = at.index(valid.len() + 1);
+            let cut = (0..=cut)
+                .rev()
+                .find(|&i| valid.is_char_boundary(i))
+                .unwrap_or(0);
+            match how {
+                0 => valid[..cut].to_string(),
+                1 => format!("{}{piece}{}", &valid[..cut], &valid[cut..]),
+                2 => format!("{valid}{noise}"),
+                3 => piece.repeat(100_000 / piece.len().max(1)),
+                _ => format!("{noise}{piece}{noise}"),
+            }
+        })
+}
+
+proptest! {
+    #![proptest_config(cases())]
+
+    #[test]
+    fn planner_answers_never_panic_the_parser(text in answer()) {
+        if let Ok(parsed) = parse_response(&text) {
+            // Whatever parsed can be shown again.
+            let _ = parsed.subtask();
+        }
+    }
+}
+
+/// What a mutation writes in place of a value.
+const VALUES: [&str; 14] = [
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "-1e9",
+    "1e9",
+    "1e400",
+    "0",
+    "9223372036854775807",
+    "\"x\"",
+    "true",
+    "[]",
+    "{}",
+    "\"../../x\"",
+];
+
+/// A mutation of a TOML document, by line.
+#[derive(Debug, Clone)]
+enum Mutation {
+    /// The value of line `line` (if it has one) replaced by `VALUES[value]`.
+    Value { line: usize, value: usize },
+    /// Line `line` dropped.
+    Drop { line: usize },
+    /// Line `line` written twice.
+    Duplicate { line: usize },
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    let line = any::<prop::sample::Index>();
+    prop_oneof![
+        4 => (line.clone(), 0..VALUES.len())
+            .prop_map(|(line, value)| Mutation::Value { line: line.index(1 << 16), value }),
+        1 => line.clone().prop_map(|line| Mutation::Drop { line: line.index(1 << 16) }),
+        1 => line.prop_map(|line| Mutation::Duplicate { line: line.index(1 << 16) }),
+    ]
+}
+
+/// `text` with `mutations` applied.
+fn mutate(text: &str, mutations: &[Mutation]) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    for mutation in mutations {
+        if lines.is_empty() {
+            break;
+        }
+        match *mutation {
+            Mutation::Value { line, value } => {
+                let count = lines.len();
+                let line = &mut lines[line % count];
+                if let Some((key, _)) = line.split_once(" = ") {
+                    *line = format!("{key} = {}", VALUES[value]);
+                }
+            }
+            Mutation::Drop { line } => {
+                let at = line % lines.len();
+                lines.remove(at);
+            }
+            Mutation::Duplicate { line } => {
+                let at = line % lines.len();
+                let copy = lines[at].clone();
+                lines.insert(at, copy);
+            }
+        }
+    }
+    lines.join("\n") + "\n"
+}
+
+/// A rejection of a document that is well-formed TOML names a line and a field.
+fn assert_located(text: &str, error: &SourceError) {
+    let well_formed = toml::de::DeTable::parse(text).is_ok();
+    assert!(error.line >= 1 || !well_formed, "no line: {error}\n{text}");
+    if well_formed {
+        assert!(!error.field.is_empty(), "no field: {error}\n{text}");
+    }
+}
+
+fn bundled(path: &str) -> String {
+    std::fs::read_to_string(root().join(path)).expect("a bundled file")
+}
+
+proptest! {
+    #![proptest_config(cases())]
+
+    #[test]
+    fn mutated_configurations_are_refused_at_a_field_or_accepted_twice(
+        mutations in prop::collection::vec(mutation(), 1..4)
+    ) {
+        let tasks = root().join("scenes/tasks").display().to_string();
+        let text = bundled("config.toml").replace("\"scenes/tasks\"", &format!("{tasks:?}"));
+        let text = mutate(&text, &mutations);
+        let source = Source::inline("config.toml", &text);
+        match homie::experiment::config::from_source(&source, Path::new("config.toml")) {
+            Err(error) => assert_located(&text, &error),
+            Ok(config) => {
+                let resolved = config.resolved_toml().expect("the resolved copy");
+                let again = Source::inline("resolved.toml", &resolved);
+                let reread = homie::experiment::config::from_source(&again, Path::new("config.toml"));
+                prop_assert!(reread.is_ok(), "{reread:?}\n{resolved}");
+            }
+        }
+    }
+
+    #[test]
+    fn mutated_scenes_are_refused_at_a_field_or_accepted(
+        mutations in prop::collection::vec(mutation(), 1..4)
+    ) {
+        let text = mutate(&bundled("scenes/apartment.toml"), &mutations);
+        if let Err(error) = homie::scene::parse(&Source::inline("apartment.toml", &text)) {
+            assert_located(&text, &error);
+        }
+    }
+
+    #[test]
+    fn mutated_task_files_are_refused_at_a_field_or_accepted(
+        mutations in prop::collection::vec(mutation(), 1..4)
+    ) {
+        let scene = std::sync::Arc::new(
+            homie::scene::load(&root().join("scenes/apartment.toml")).expect("the scene"),
+        );
+        let text = mutate(&bundled("scenes/tasks/apartment.toml"), &mutations);
+        let source = Source::inline("apartment.toml", &text);
+        if let Err(error) = homie::task::parse_with_scene(&source, &scene) {
+            assert_located(&text, &error);
+        }
+    }
+
+    #[test]
+    fn protocol_byte_streams_never_panic_the_frame_reader(
+        bytes in prop::collection::vec(any::<u8>(), 0..4096),
+        length in any::<bool>()
+    ) {
+        let framing = if length { Framing::Length } else { Framing::Lines };
+        let mut reader = FrameReader::new(bytes.as_slice(), framing);
+        for _ in 0..bytes.len() + 1 {
+            match reader.read_frame() {
+                Ok(Some(frame)) => prop_assert!(frame.len() <= bytes.len()),
+                Ok(None) | Err(_) => break,
+            }
+        }
+    }
+}
+
+/// Numbers a command may hold.
+fn number() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        -3.0..3.0f64,
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(1e308),
+        Just(-1e308),
+    ]
+}
+
+fn command() -> impl Strategy<Value = SkillCommand> {
+    let arm = prop_oneof![
+        Just(ArmCommand::Hold),
+        prop::array::uniform5(number()).prop_map(ArmCommand::Velocity),
+        prop::array::uniform5(number()).prop_map(ArmCommand::Position),
+    ];
+    let gripper = prop::sample::select(vec![
+        GripperCommand::Keep,
+        GripperCommand::Open,
+        GripperCommand::Close,
+    ]);
+    (prop::array::uniform2(number()), arm, gripper).prop_map(|(base, arm, gripper)| SkillCommand {
+        base,
+        arm,
+        gripper,
+        status: SkillStatus::Running,
+    })
+}
+
+proptest! {
+    // Each case builds a world: a tenth of the cases of the other targets.
+    #![proptest_config(ProptestConfig { cases: cases().cases.div_ceil(10), ..cases() })]
+
+    #[test]
+    fn hostile_skill_commands_keep_the_world_finite(
+        commands in prop::collection::vec(command(), 1..20)
+    ) {
+        let task = homie_tests::bundled_task("t001");
+        let mut world = homie::world::World::new(
+            std::sync::Arc::clone(&task.scene),
+            homie_plugin_api::RobotSpec::default(),
+            task.scene.robot_start,
+        );
+        for command in &commands {
+            world.control_step(command);
+        }
+        let robot = world.robot();
+        prop_assert!(robot.pose.iter().all(|v| v.is_finite()), "{:?}", robot.pose);
+        prop_assert!(robot.arm.iter().all(|v| v.is_finite()), "{:?}", robot.arm);
+    }
+}
