@@ -1,6 +1,7 @@
 //! End-to-end tests over the whole workspace (one test binary, as in wasmtime's `tests/all`).
 
 mod artifacts;
+mod battery;
 mod cli;
 mod contract;
 mod determinism;
