@@ -338,6 +338,9 @@ impl Experiment {
             shard: self.shard,
         };
         let committed = resume::prepare(&run, &specs, &setup, self.start)?;
+        let pending_positions: Vec<usize> = (0..specs.len())
+            .filter(|&i| committed[i].is_none())
+            .collect();
         let pending: Vec<TrialSpec> = specs
             .iter()
             .zip(&committed)
@@ -358,8 +361,13 @@ impl Experiment {
         };
         observer.finished();
         // A failed commit is the error to report, not the journals it left missing.
-        let trials = trials?;
+        let ran = trials?;
         let records = committed_records(&run, &specs, committed)?;
+        let trials = pending_positions
+            .iter()
+            .zip(ran)
+            .filter_map(|(&position, ran)| Some(ran?.report(records.get(position)?.clone())))
+            .collect();
         let summary = RunSummary {
             directory: directory.to_path_buf(),
             metrics: score(&records),
@@ -454,13 +462,16 @@ impl Experiment {
 
 /// Runs the trials `pending` on `workers`, committing each into `run`; returns their reports
 /// in spec order.
+/// Runs `pending` over `workers`, committing each trial as it finishes, and returns each one's
+/// figures by index. Nothing else of a trial is kept (its journal is on disk, and its record is
+/// read back from there), so memory does not grow with the trials run.
 fn run_pending(
     run: &RunDirectory,
     pending: &[TrialSpec],
     workers: Vec<Worker>,
     observer: &mut dyn RunObserver,
-) -> Result<Vec<TrialReport>, ExperimentError> {
-    let mut slots: Vec<Option<TrialReport>> = vec![None; pending.len()];
+) -> Result<Vec<Option<Ran>>, ExperimentError> {
+    let mut slots: Vec<Option<Ran>> = vec![None; pending.len()];
     schedule::run_all(
         pending,
         workers,
@@ -469,11 +480,35 @@ fn run_pending(
             let report = report_of(&finished);
             observer.trial_finished(&report);
             if let Some(slot) = slots.get_mut(finished.index) {
-                *slot = Some(report);
+                *slot = Some(Ran {
+                    seconds: report.seconds,
+                    physics_steps: report.physics_steps,
+                    physics_seconds: report.physics_seconds,
+                });
             }
         },
     )?;
-    Ok(slots.into_iter().flatten().collect())
+    Ok(slots)
+}
+
+/// The figures of a trial run here, kept until its record is read back.
+#[derive(Debug, Clone, Copy)]
+struct Ran {
+    seconds: f64,
+    physics_steps: u64,
+    physics_seconds: f64,
+}
+
+impl Ran {
+    /// The report of the trial whose committed record is `record`.
+    fn report(self, record: TrialRecord) -> TrialReport {
+        TrialReport {
+            record,
+            seconds: self.seconds,
+            physics_steps: self.physics_steps,
+            physics_seconds: self.physics_seconds,
+        }
+    }
 }
 
 /// The record of every trial of `specs`: those an earlier run committed as `resumed` read them
