@@ -2,9 +2,9 @@
 //! after each, and the host's own verdict on the physical result.
 
 use super::checks::Grounded;
-use super::contained;
 use super::feedback::sentence;
 use super::sense::Sensing;
+use super::timeouts::{CallFault, call_skill, stop_unresponsive};
 use super::verify::{Baseline, SuccessCriteria, verify};
 use crate::journal::{AttemptEnd, AttemptLog, Execution, bounded};
 use crate::plugins::guarded;
@@ -14,7 +14,6 @@ use homie_plugin_api::{
     Action, ArmCommand, CONTROL_HZ, GripperCommand, Skill, SkillCommand, SkillRequest, SkillStatus,
 };
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
 
 /// Limits of execution.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -158,95 +157,6 @@ pub fn execute_watched(
         }
     }
     execution
-}
-
-/// Timed-out attempts after which a subtask gets no more attempts.
-pub const MAX_UNRESPONSIVE_ATTEMPTS: usize = 2;
-
-/// Timed-out subtasks after which a skill is not called again in the trial.
-pub const MAX_UNRESPONSIVE_SUBTASKS: u32 = 2;
-
-/// Whether the attempts so far timed out often enough ([`MAX_UNRESPONSIVE_ATTEMPTS`]) to give
-/// up on the subtask; if so, the last attempt's reason says so.
-fn stop_unresponsive(execution: &mut Execution) -> bool {
-    let timed_out = execution
-        .attempts
-        .iter()
-        .filter(|a| a.end == AttemptEnd::Unresponsive)
-        .count();
-    let stop = timed_out >= MAX_UNRESPONSIVE_ATTEMPTS;
-    if let Some(last) = execution.attempts.last_mut().filter(|_| stop) {
-        let reason = last.reason.take().unwrap_or_default();
-        last.reason = Some(format!(
-            "{reason}; no more attempts: the skill timed out in {timed_out} attempts"
-        ));
-    }
-    stop
-}
-
-/// Whether `execution` had a timed-out attempt.
-pub fn timed_out(execution: &Execution) -> bool {
-    execution
-        .attempts
-        .iter()
-        .any(|a| a.end == AttemptEnd::Unresponsive)
-}
-
-/// The execution of a subtask whose skill is not called: it timed out in `subtasks` subtasks
-/// of the trial already ([`MAX_UNRESPONSIVE_SUBTASKS`]). One attempt of no ticks records why.
-pub fn skipped_unresponsive(action: Action, skill_name: &str, subtasks: u32) -> Execution {
-    Execution {
-        attempts: vec![AttemptLog {
-            attempt: 1,
-            skill: skill_name.to_string(),
-            ticks: 0,
-            end: AttemptEnd::Unresponsive,
-            reason: Some(format!(
-                "not called: the skill timed out in {subtasks} subtasks of this trial"
-            )),
-            success: false,
-            clamped_ticks: 0,
-            reset_ticks: 0,
-            base_path: 0.0,
-            refusal: None,
-            observation: Default::default(),
-        }],
-        success: false,
-        error: Some(ErrorCode::E),
-        feedback: Some(sentence(ErrorCode::E, action.lower(), "")),
-    }
-}
-
-/// A failed skill call: why, and whether it ran past the skill's deadline.
-struct CallFault {
-    reason: String,
-    timed_out: bool,
-}
-
-impl CallFault {
-    /// Records the fault as the end of the attempt.
-    fn record(self, log: &mut AttemptLog) {
-        log.end = if self.timed_out {
-            AttemptEnd::Unresponsive
-        } else {
-            AttemptEnd::PluginError
-        };
-        log.reason = Some(self.reason);
-    }
-}
-
-/// Runs one call of a skill whose calls have `deadline`: its error or panic, and whether it
-/// failed only at the deadline (a time-out; within a tenth of it, since a transport's clock
-/// ticks coarsely).
-fn call_skill<T>(
-    deadline: Option<Duration>,
-    call: impl FnOnce() -> Result<T, homie_plugin_api::PluginError>,
-) -> Result<T, CallFault> {
-    let started = Instant::now();
-    contained(call).map_err(|reason| CallFault {
-        reason,
-        timed_out: deadline.is_some_and(|d| started.elapsed() + d / 10 >= d),
-    })
 }
 
 /// The subtask under execution, as each of its attempts needs it.

@@ -1,6 +1,7 @@
 //! The error-detection pipeline of EMMOE, one stage a module: asking the planner and parsing its
 //! answer ([`ask`]), the pre-execution checks ([`checks`]), execution with retries
-//! ([`execute`]) and what the skill senses meanwhile ([`sense`]), the host's physical verdict
+//! ([`execute`]) and what the skill senses meanwhile ([`sense`]), how failed skill calls and
+//! time-outs are told apart and given up on ([`timeouts`]), the host's physical verdict
 //! ([`verify`]), and the feedback sentences ([`feedback`]). What each stage decides is recorded
 //! in the journal's types ([`crate::journal`]); the trial ([`crate::trial`]) runs the stages in
 //! order.
@@ -10,6 +11,7 @@ pub mod checks;
 pub mod execute;
 pub mod feedback;
 pub mod sense;
+pub mod timeouts;
 pub mod verify;
 
 use crate::journal::bounded;

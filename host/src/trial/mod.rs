@@ -19,10 +19,9 @@ use crate::observe::{inventory, observe};
 use crate::pipeline::ask::{Asked, Question, ask};
 use crate::pipeline::checks::{Grounded, grounding_record, precheck, resolved_names};
 use crate::pipeline::contained;
-use crate::pipeline::execute::{
-    MAX_UNRESPONSIVE_SUBTASKS, execute, skipped_unresponsive, timed_out,
-};
+use crate::pipeline::execute::execute;
 use crate::pipeline::feedback::sentence;
+use crate::pipeline::timeouts::{MAX_UNRESPONSIVE_SUBTASKS, skipped_unresponsive, timed_out};
 use crate::plugins::{SkillSet, guarded};
 use crate::render::Marker;
 use crate::task::Task;
