@@ -235,6 +235,14 @@ impl Experiment {
     /// Loads a configuration and its tasks.
     pub fn load(path: &Path) -> Result<Experiment, ExperimentError> {
         let config = config::load(path)?;
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if config.workers() as usize > cores && !config.oversubscribe() {
+            tracing::warn!(
+                "experiment.workers = {} exceeds the {cores} cores: running {cores} \
+                 (experiment.oversubscribe = true runs more)",
+                config.workers()
+            );
+        }
         let tasks = select_tasks(&config)?;
         let total = tasks.len() as u64 * u64::from(config.trials());
         if total > config::bounds::MAX_RUN_TRIALS {
@@ -266,13 +274,7 @@ impl Experiment {
         match (self.config.workers() as usize, self.config.llm()) {
             (0, Some(llm)) => llm.concurrency.max(1) as usize,
             (0, _) => cores,
-            (n, _) if n > cores && !self.config.oversubscribe() => {
-                tracing::warn!(
-                    "experiment.workers = {n} exceeds the {cores} cores: running {cores} \
-                     (experiment.oversubscribe = true runs more)"
-                );
-                cores
-            }
+            (n, _) if n > cores && !self.config.oversubscribe() => cores,
             (n, _) => n,
         }
     }
