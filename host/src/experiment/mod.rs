@@ -152,7 +152,7 @@ struct Timings {
     /// Trials run at once (each worker with its own planner and skills).
     workers: usize,
     /// Trials committed by an earlier run (not timed here).
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(skip_serializing_if = "crate::journal::is_zero")]
     resumed: usize,
     trials: Vec<TrialTiming>,
     physics_steps: u64,
@@ -343,11 +343,9 @@ impl Experiment {
         let pending_positions: Vec<usize> = (0..specs.len())
             .filter(|&i| committed[i].is_none())
             .collect();
-        let pending: Vec<TrialSpec> = specs
+        let pending: Vec<TrialSpec> = pending_positions
             .iter()
-            .zip(&committed)
-            .filter(|(_, record)| record.is_none())
-            .map(|(spec, _)| spec.clone())
+            .map(|&i| specs[i].clone())
             .collect();
         let resumed = specs.len() - pending.len();
         let llm_cache = self.llm_cache()?;
@@ -535,10 +533,6 @@ fn committed_records(
             })
         })
         .collect()
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
 
 /// The report of a finished trial.

@@ -70,6 +70,26 @@ pub struct AttemptLog {
     pub observation: ObservationMode,
 }
 
+impl AttemptLog {
+    /// Attempt `attempt` of `skill` before it runs: no ticks, ended by the budget (until told
+    /// otherwise), no verdict yet.
+    pub fn new(attempt: u32, skill: &str) -> AttemptLog {
+        AttemptLog {
+            attempt,
+            skill: skill.to_string(),
+            ticks: 0,
+            end: AttemptEnd::Timeout,
+            reason: None,
+            success: false,
+            clamped_ticks: 0,
+            reset_ticks: 0,
+            base_path: 0.0,
+            refusal: None,
+            observation: ObservationMode::default(),
+        }
+    }
+}
+
 /// The result of executing a subtask.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Execution {

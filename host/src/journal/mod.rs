@@ -57,7 +57,8 @@ pub struct Ask {
     pub usage: Option<Usage>,
 }
 
-fn is_zero(count: &usize) -> bool {
+/// Whether a count is zero (for `skip_serializing_if`).
+pub(crate) fn is_zero(count: &usize) -> bool {
     *count == 0
 }
 

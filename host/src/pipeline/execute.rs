@@ -118,6 +118,7 @@ pub fn execute_watched(
         criteria,
         seed,
         sensing,
+        deadline: guarded(|| skill.deadline()).ok().flatten(),
     };
     let max_attempts = job.max_attempts();
     let mut execution = Execution {
@@ -170,6 +171,8 @@ struct Job<'a> {
     seed: u64,
     /// How the skill senses, or why it cannot run (its info failed or asked too much).
     sensing: Result<Sensing, String>,
+    /// The deadline of one call of the skill, when its transport has one.
+    deadline: Option<std::time::Duration>,
 }
 
 impl Job<'_> {
@@ -233,25 +236,12 @@ fn run_attempt(
     let baseline = Baseline::of(world, job.target);
     let path_before = world.robot().path_length;
     world.begin_attempt();
-    let mut log = AttemptLog {
-        attempt,
-        skill: job.skill_name.to_string(),
-        ticks: 0,
-        end: AttemptEnd::Timeout,
-        reason: None,
-        success: false,
-        clamped_ticks: 0,
-        reset_ticks: 0,
-        base_path: 0.0,
-        refusal: None,
-        observation: Default::default(),
-    };
-    let deadline = guarded(|| skill.deadline()).ok().flatten();
+    let mut log = AttemptLog::new(attempt, job.skill_name);
     let begun = match job.sensing.clone() {
         Ok(sensing) => {
             log.observation = sensing.mode;
             let request = job.request(world, attempt, &sensing);
-            call_skill(deadline, || skill.begin(&request)).map(|()| sensing)
+            call_skill(job.deadline, || skill.begin(&request)).map(|()| sensing)
         }
         Err(reason) => Err(CallFault {
             reason,
@@ -307,7 +297,6 @@ fn drive(
     watch: &mut dyn FnMut(&World, &CommandReport),
 ) {
     let budget = job.budget();
-    let deadline = guarded(|| skill.deadline()).ok().flatten();
     for tick in 0..budget {
         let observation = sensing.observe(world, tick, job.target, job.place);
         if let Some(field) = observation.first_non_finite() {
@@ -318,7 +307,7 @@ fn drive(
             ));
             return;
         }
-        let command = match call_skill(deadline, || skill.step(&observation)) {
+        let command = match call_skill(job.deadline, || skill.step(&observation)) {
             Ok(command) => command,
             Err(fault) => {
                 fault.record(log);

@@ -49,19 +49,11 @@ pub fn timed_out(execution: &Execution) -> bool {
 pub fn skipped_unresponsive(action: Action, skill_name: &str, subtasks: u32) -> Execution {
     Execution {
         attempts: vec![AttemptLog {
-            attempt: 1,
-            skill: skill_name.to_string(),
-            ticks: 0,
             end: AttemptEnd::Unresponsive,
             reason: Some(format!(
                 "not called: the skill timed out in {subtasks} subtasks of this trial"
             )),
-            success: false,
-            clamped_ticks: 0,
-            reset_ticks: 0,
-            base_path: 0.0,
-            refusal: None,
-            observation: Default::default(),
+            ..AttemptLog::new(1, skill_name)
         }],
         success: false,
         error: Some(ErrorCode::E),
