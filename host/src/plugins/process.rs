@@ -15,7 +15,8 @@
 
 use super::stderr::StderrTail;
 use homie_plugin_api::protocol::{
-    FrameDecoder, Hello, HelloParams, Method, PluginKind, Response, encode_request,
+    FrameDecoder, Hello, HelloParams, MAX_RESPONSE_BYTES, Method, PluginKind, Response,
+    encode_request,
 };
 use homie_plugin_api::remote::{
     Channel, ChannelError, ConnectError, Open, RemotePlanner, RemoteSkill,
@@ -67,13 +68,6 @@ struct ReadFailure {
     /// The output ended (the child is exiting), rather than carrying something unreadable.
     closed: bool,
 }
-
-/// The longest response the host reads from a process plugin, bytes. Answers are small (a
-/// command, a planner's answer, whose text the journal keeps to 16 KiB anyway); a longer one
-/// is refused as garbage is, before more is buffered, so a plugin cannot make the host hold
-/// tens of megabytes per call. (Requests the host sends may be larger: the plugin's side reads
-/// up to the protocol's 64 MiB.)
-pub const MAX_RESPONSE_BYTES: usize = 1024 * 1024;
 
 /// How long a dead child's stderr is waited for, so its last words make the error.
 const STDERR_CLOSE_WAIT: Duration = Duration::from_millis(500);
@@ -137,6 +131,7 @@ impl Running {
             }
         });
         let (sender, responses) = channel();
+        // A longer response is refused before more of it is buffered.
         let decoder = FrameDecoder::with_limit(config.framing, MAX_RESPONSE_BYTES);
         let mut reader = FrameReader::with_decoder(stdout, decoder);
         std::thread::spawn(move || {

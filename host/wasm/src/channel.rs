@@ -4,7 +4,9 @@
 use crate::planner::PlannerRuntime;
 use crate::skill::SkillRuntime;
 use crate::{WasmConfig, WasmError, load_component};
-use homie_plugin_api::protocol::{HandshakeError, Hello, Method, PluginKind, error_from_text};
+use homie_plugin_api::protocol::{
+    HandshakeError, Hello, MAX_RESPONSE_BYTES, Method, PluginKind, error_from_text,
+};
 use homie_plugin_api::remote::{Channel, ChannelError, ConnectError, Open};
 
 /// The world a component exports.
@@ -102,6 +104,7 @@ impl Channel for WasmChannel {
             Runtime::Skill(skill) => skill.start()?,
             Runtime::Planner(planner) => planner.start()?,
         };
+        let info = within_limit(info).map_err(|reason| format!("info: {reason}"))?;
         let info = serde_json::from_str(&info)
             .map_err(|e| format!("info: malformed {} info JSON: {e}", self.kind()))?;
         Ok(Hello::local(self.kind(), info, None))
@@ -115,12 +118,15 @@ impl Channel for WasmChannel {
             Runtime::Skill(skill) => skill.call(method, request),
             Runtime::Planner(planner) => planner.call(method, request),
         };
+        let too_long = |reason| ChannelError::Failed(format!("{label}: {method}: {reason}"));
         match answer {
-            Ok(Ok(result)) => Ok(result.into_bytes()),
-            Ok(Err(message)) => Err(match error_from_text(&message) {
-                Ok(error) => ChannelError::Plugin(error),
-                Err(text) => ChannelError::Failed(format!("{label}: {method}: {text}")),
-            }),
+            Ok(Ok(result)) => Ok(within_limit(result).map_err(too_long)?.into_bytes()),
+            Ok(Err(message)) => Err(
+                match error_from_text(&within_limit(message).map_err(too_long)?) {
+                    Ok(error) => ChannelError::Plugin(error),
+                    Err(text) => ChannelError::Failed(format!("{label}: {method}: {text}")),
+                },
+            ),
             Err(trap) => Err(ChannelError::Fault(format!("{label}: {method}: {trap}"))),
         }
     }
@@ -136,6 +142,19 @@ impl Channel for WasmChannel {
     fn report(&self, message: &str) {
         tracing::warn!(plugin = %self.name, "{message}");
     }
+}
+
+/// `answer`, unless it is longer than [`MAX_RESPONSE_BYTES`]: the guest's memory cap bounds
+/// what the host lifted, this bounds what it parses and keeps (the same limit as a process
+/// plugin's).
+fn within_limit(answer: String) -> Result<String, String> {
+    if answer.len() > MAX_RESPONSE_BYTES {
+        return Err(format!(
+            "the answer of {} bytes exceeds the limit of {MAX_RESPONSE_BYTES} bytes",
+            answer.len()
+        ));
+    }
+    Ok(answer)
 }
 
 impl Open for WasmChannel {

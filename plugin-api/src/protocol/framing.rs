@@ -15,6 +15,13 @@ use serde::{Deserialize, Serialize};
 /// The largest message either side accepts by default, bytes (64 MiB).
 pub const MAX_MESSAGE_BYTES: usize = 64 << 20;
 
+/// The longest answer the host accepts from an untrusted plugin (a process or a WebAssembly
+/// component), bytes (1 MiB). Answers are small (a command, a planner's answer, whose text the
+/// journal keeps to 16 KiB anyway); a longer one is refused as garbage is, so a plugin cannot
+/// make the host hold tens of megabytes per call. Requests the host sends may be larger, up to
+/// [`MAX_MESSAGE_BYTES`].
+pub const MAX_RESPONSE_BYTES: usize = 1 << 20;
+
 /// How messages are delimited on the pipes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]

@@ -27,7 +27,7 @@ pub mod version;
 
 pub use dispatch::{Dispatch, DispatchError, PlannerCalls, SkillCalls};
 pub use error::{error_from_json, error_from_text, error_to_json, error_to_text};
-pub use framing::{FrameDecoder, FrameError, Framing, MAX_MESSAGE_BYTES};
+pub use framing::{FrameDecoder, FrameError, Framing, MAX_MESSAGE_BYTES, MAX_RESPONSE_BYTES};
 pub use handshake::{HandshakeError, Hello, HelloParams};
 pub use message::{BadRequest, Request, Response, encode_request, encode_response};
 pub use method::{Method, PluginKind};
