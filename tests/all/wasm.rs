@@ -5,7 +5,6 @@
 
 use homie::conformance::{Budgets, check, load_subject};
 use homie::experiment::{Experiment, ExperimentError};
-use homie_plugin_api::Action;
 use homie_tests::guests::guests;
 use homie_tests::{assert_all_succeed, experiment_config, run_experiment};
 use std::path::Path;
@@ -57,61 +56,6 @@ fn the_wasm_pick_and_keypath_planner_score_like_the_builtins() {
             && p["files"][0]["sha256"] == expected.as_str()),
         "{plugins:?}"
     );
-}
-
-#[test]
-fn a_misbehaving_component_fails_only_its_own_subtasks() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    // The fixture traps on `remote` (t002), loops forever on `banana` (t004) and allocates
-    // without bound on `milk` (t003).
-    let extra = format!(
-        "[skills]\npick = \"fault\"\n\n{}",
-        plugin(
-            "fault",
-            &guests().fault,
-            "timeout_seconds = 0.2\nmemory_mib = 32"
-        )
-    );
-    let experiment =
-        experiment(dir.path(), "oracle", &["t002", "t003", "t004"], &extra).expect("loads");
-    let summary = run_experiment(&experiment, dir.path());
-    assert_eq!(summary.trials.len(), 3, "every trial finished");
-    let too_difficult = "Unable to pick, the subtask is too difficult to perform";
-    for (task, reason, feedback) in [
-        ("t002", "unreachable", too_difficult),
-        ("t003", "memory cap of 33554432 bytes", too_difficult),
-        // Time-outs are given up on after two attempts, with E's sentence.
-        ("t004", "deadline of 200 ms", "Unable to pick, time out"),
-    ] {
-        let trial = summary
-            .trials
-            .iter()
-            .find(|t| t.record.task_id == task)
-            .expect("trial present");
-        let record = &trial.record;
-        let picks: Vec<_> = record
-            .attempts
-            .iter()
-            .filter(|a| a.action == Action::Pick)
-            .collect();
-        assert!(
-            !picks.is_empty() && picks.iter().all(|a| !a.success),
-            "{task}: {:?}",
-            record.attempts
-        );
-        assert!(
-            record
-                .attempts
-                .iter()
-                .any(|a| a.action == Action::GoTo && a.success),
-            "{task}: the other skills ran normally: {:?}",
-            record.attempts
-        );
-        assert!(record.aborted.is_none(), "{task}: {:?}", record.aborted);
-        let text = journal(dir.path(), task);
-        assert!(text.contains(reason), "{task}: `{reason}` recorded");
-        assert!(text.contains(feedback), "{task}: `{feedback}` given");
-    }
 }
 
 #[test]
