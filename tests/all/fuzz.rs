@@ -6,6 +6,9 @@
 //! properties: no panic and no hang; every rejection of a well-formed TOML document names its
 //! line and field; every accepted configuration's resolved copy is accepted again.
 //!
+//! A corpus of interesting cases (`tests/fixtures/fuzz/`) is replayed through the same
+//! properties on every run; add a file there for whatever a long run finds.
+//!
 //! CI runs `HOMIE_FUZZ_CASES` cases per target (default 64). A long run, for example a million
 //! cases per target:
 //!
@@ -84,15 +87,18 @@ fn answer() -> impl Strategy<Value = String> {
         })
 }
 
+/// The property of planner answers: parsing never panics. Whether the answer parsed to a
+/// subtask (its names are checked later, by grounding against the scene).
+fn check_answer(text: &str) -> bool {
+    parse_response(text).is_ok_and(|parsed| parsed.subtask().is_some())
+}
+
 proptest! {
     #![proptest_config(cases())]
 
     #[test]
     fn planner_answers_never_panic_the_parser(text in answer()) {
-        if let Ok(parsed) = parse_response(&text) {
-            // Whatever parsed can be shown again.
-            let _ = parsed.subtask();
-        }
+        check_answer(&text);
     }
 }
 
@@ -177,6 +183,67 @@ fn bundled(path: &str) -> String {
     std::fs::read_to_string(root().join(path)).expect("a bundled file")
 }
 
+/// The property of configurations (`"scenes/tasks"` in them names the bundled suite): a
+/// refusal names its line and field; an accepted one's resolved copy is accepted again. Whether
+/// it was accepted.
+fn check_config(text: &str) -> bool {
+    let tasks = root().join("scenes/tasks").display().to_string();
+    let text = text.replace("\"scenes/tasks\"", &format!("{tasks:?}"));
+    let source = Source::inline("config.toml", &text);
+    match homie::experiment::config::from_source(&source, Path::new("config.toml")) {
+        Err(error) => {
+            assert_located(&text, &error);
+            false
+        }
+        Ok(config) => {
+            let resolved = config.resolved_toml().expect("the resolved copy");
+            let again = Source::inline("resolved.toml", &resolved);
+            let reread = homie::experiment::config::from_source(&again, Path::new("config.toml"));
+            assert!(reread.is_ok(), "{reread:?}\n{resolved}");
+            true
+        }
+    }
+}
+
+/// The property of scenes: a refusal names its line and field. Whether it was accepted.
+fn check_scene(text: &str) -> bool {
+    let parsed = homie::scene::parse(&Source::inline("scene.toml", text));
+    if let Err(error) = &parsed {
+        assert_located(text, error);
+    }
+    parsed.is_ok()
+}
+
+/// The property of task files (over the bundled apartment): a refusal names its line and field.
+/// Whether they were accepted.
+fn check_tasks(text: &str) -> bool {
+    static SCENE: std::sync::OnceLock<std::sync::Arc<homie::scene::Scene>> =
+        std::sync::OnceLock::new();
+    let scene = SCENE.get_or_init(|| {
+        std::sync::Arc::new(
+            homie::scene::load(&root().join("scenes/apartment.toml")).expect("the scene"),
+        )
+    });
+    let source = Source::inline("tasks.toml", text);
+    let parsed = homie::task::parse_with_scene(&source, scene);
+    if let Err(error) = &parsed {
+        assert_located(text, error);
+    }
+    parsed.is_ok()
+}
+
+/// The property of protocol byte streams: the frame reader never panics, and no frame is longer
+/// than what was read.
+fn check_frames(bytes: &[u8], framing: Framing) {
+    let mut reader = FrameReader::new(bytes, framing);
+    for _ in 0..bytes.len() + 1 {
+        match reader.read_frame() {
+            Ok(Some(frame)) => assert!(frame.len() <= bytes.len()),
+            Ok(None) | Err(_) => break,
+        }
+    }
+}
+
 proptest! {
     #![proptest_config(cases())]
 
@@ -184,43 +251,21 @@ proptest! {
     fn mutated_configurations_are_refused_at_a_field_or_accepted_twice(
         mutations in prop::collection::vec(mutation(), 1..4)
     ) {
-        let tasks = root().join("scenes/tasks").display().to_string();
-        let text = bundled("config.toml").replace("\"scenes/tasks\"", &format!("{tasks:?}"));
-        let text = mutate(&text, &mutations);
-        let source = Source::inline("config.toml", &text);
-        match homie::experiment::config::from_source(&source, Path::new("config.toml")) {
-            Err(error) => assert_located(&text, &error),
-            Ok(config) => {
-                let resolved = config.resolved_toml().expect("the resolved copy");
-                let again = Source::inline("resolved.toml", &resolved);
-                let reread = homie::experiment::config::from_source(&again, Path::new("config.toml"));
-                prop_assert!(reread.is_ok(), "{reread:?}\n{resolved}");
-            }
-        }
+        check_config(&mutate(&bundled("config.toml"), &mutations));
     }
 
     #[test]
     fn mutated_scenes_are_refused_at_a_field_or_accepted(
         mutations in prop::collection::vec(mutation(), 1..4)
     ) {
-        let text = mutate(&bundled("scenes/apartment.toml"), &mutations);
-        if let Err(error) = homie::scene::parse(&Source::inline("apartment.toml", &text)) {
-            assert_located(&text, &error);
-        }
+        check_scene(&mutate(&bundled("scenes/apartment.toml"), &mutations));
     }
 
     #[test]
     fn mutated_task_files_are_refused_at_a_field_or_accepted(
         mutations in prop::collection::vec(mutation(), 1..4)
     ) {
-        let scene = std::sync::Arc::new(
-            homie::scene::load(&root().join("scenes/apartment.toml")).expect("the scene"),
-        );
-        let text = mutate(&bundled("scenes/tasks/apartment.toml"), &mutations);
-        let source = Source::inline("apartment.toml", &text);
-        if let Err(error) = homie::task::parse_with_scene(&source, &scene) {
-            assert_located(&text, &error);
-        }
+        check_tasks(&mutate(&bundled("scenes/tasks/apartment.toml"), &mutations));
     }
 
     #[test]
@@ -228,14 +273,7 @@ proptest! {
         bytes in prop::collection::vec(any::<u8>(), 0..4096),
         length in any::<bool>()
     ) {
-        let framing = if length { Framing::Length } else { Framing::Lines };
-        let mut reader = FrameReader::new(bytes.as_slice(), framing);
-        for _ in 0..bytes.len() + 1 {
-            match reader.read_frame() {
-                Ok(Some(frame)) => prop_assert!(frame.len() <= bytes.len()),
-                Ok(None) | Err(_) => break,
-            }
-        }
+        check_frames(&bytes, if length { Framing::Length } else { Framing::Lines });
     }
 }
 
@@ -291,4 +329,61 @@ proptest! {
         prop_assert!(robot.pose.iter().all(|v| v.is_finite()), "{:?}", robot.pose);
         prop_assert!(robot.arm.iter().all(|v| v.is_finite()), "{:?}", robot.arm);
     }
+}
+
+/// A property over one input text: whether the input was accepted.
+type Property = fn(&str) -> bool;
+
+/// The committed corpus (`tests/fixtures/fuzz/<target>/`): inputs that once broke homie, sit on
+/// a bound, or stress a parser (deep nesting, CRLF, a byte-order mark, NUL, bidirectional
+/// controls), replayed through the properties on every run. A file named `accepted-*` must be
+/// accepted, `refused-*` refused; frames end `.lines` or `.length` by their framing.
+#[test]
+fn the_committed_corpus_keeps_every_property() {
+    let corpus = root().join("tests/fixtures/fuzz");
+    let targets: [(&str, Property); 4] = [
+        ("answers", check_answer),
+        ("configs", check_config),
+        ("scenes", check_scene),
+        ("tasks", check_tasks),
+    ];
+    let mut replayed = 0;
+    for (target, check) in targets {
+        for path in corpus_files(&corpus.join(target)) {
+            let name = path
+                .file_name()
+                .and_then(|n| n.to_str())
+                .unwrap_or_default();
+            let text = std::fs::read_to_string(&path).expect("a UTF-8 corpus file");
+            eprintln!("{target}/{name}");
+            let accepted = check(&text);
+            assert!(
+                name.starts_with(if accepted { "accepted-" } else { "refused-" }),
+                "{target}/{name} was {}",
+                if accepted { "accepted" } else { "refused" }
+            );
+            replayed += 1;
+        }
+    }
+    for path in corpus_files(&corpus.join("frames")) {
+        let framing = match path.extension().and_then(|e| e.to_str()) {
+            Some("lines") => Framing::Lines,
+            Some("length") => Framing::Length,
+            _ => panic!("{}: neither .lines nor .length", path.display()),
+        };
+        eprintln!("frames/{}", path.display());
+        check_frames(&std::fs::read(&path).expect("a corpus file"), framing);
+        replayed += 1;
+    }
+    assert!(replayed >= 50, "only {replayed} corpus files");
+}
+
+/// The files of a corpus directory, sorted.
+fn corpus_files(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|entry| entry.expect("a corpus entry").path())
+        .collect();
+    files.sort();
+    files
 }
