@@ -7,8 +7,9 @@
 //!   build's jobserver and compiler);
 //! - the process pick example (an executable of the workspace), in the same build;
 //! - WebAssembly guests (crates outside the workspace, each with its own lock file): `cargo build
-//!   --release --target wasm32-unknown-unknown`, giving core modules the support library turns
-//!   into components.
+//!   --release --target wasm32-unknown-unknown`, one after another on one target directory so
+//!   their dependencies build once, giving core modules the support library turns into
+//!   components.
 //!
 //! The crates built here depend only on the plugin API and the built-in skills and planners, never
 //! on the host, rapier or wasmtime. Under `cargo clippy` nothing is built: linting the tests needs
@@ -93,9 +94,18 @@ const fn wasm(
     }
 }
 
+/// The nested debug build's settings for the native plugins: no optimisation, no debug info.
+const NATIVE_DEV_SETTINGS: [&str; 4] = [
+    "profile.dev.opt-level=0",
+    "profile.dev.debug=false",
+    "profile.dev.package.\"*\".opt-level=0",
+    "profile.dev.package.\"*\".debug=false",
+];
+
 /// What the artifacts are built from (a change rebuilds them).
-const SOURCES: [&str; 13] = [
+const SOURCES: [&str; 14] = [
     "Cargo.lock",
+    "Cargo.toml",
     "plugin-api/src",
     "plugin-api/wit",
     "skills/src",
@@ -215,6 +225,10 @@ fn build_workspace_plugins(root: &Path, target_dir: &Path) -> Vec<(&'static Arti
     }
     if release {
         command.arg("--release");
+    } else {
+        // The plugins' own work is a few operations per tick: unoptimised code serves the tests
+        // and builds in a fraction of the time (the benches build them optimised).
+        command.args(NATIVE_DEV_SETTINGS.iter().flat_map(|s| ["--config", s]));
     }
     run(command, "the native plugins");
     let profile = target_dir.join(if release { "release" } else { "debug" });
@@ -237,9 +251,16 @@ fn build_workspace_plugins(root: &Path, target_dir: &Path) -> Vec<(&'static Arti
         .collect()
 }
 
-/// Builds every WebAssembly guest (`rustup target add wasm32-unknown-unknown` first); returns
-/// each with its core module's path.
+/// Builds every WebAssembly guest (`rustup target add wasm32-unknown-unknown` first), one after
+/// another on one target directory (so their dependencies build once), copying each module out
+/// under its constant's name before the next build can overwrite it (two artifacts are one crate
+/// with other features); returns each with its module's path.
 fn build_guests(root: &Path, target_dir: &Path) -> Vec<(&'static Artifact, PathBuf)> {
+    let modules = target_dir.join("modules");
+    if !linting() {
+        std::fs::create_dir_all(&modules)
+            .unwrap_or_else(|e| panic!("cannot create {}: {e}", modules.display()));
+    }
     ARTIFACTS
         .iter()
         .filter_map(|artifact| match artifact.kind {
@@ -247,27 +268,30 @@ fn build_guests(root: &Path, target_dir: &Path) -> Vec<(&'static Artifact, PathB
             _ => None,
         })
         .map(|(artifact, features)| {
-            // Each feature set gets its own target directory, so one build never overwrites
-            // another's module.
-            let target = target_dir.join(if features.is_empty() {
-                "default"
-            } else {
-                features
-            });
             let mut command = cargo();
             command
                 .arg("--manifest-path")
                 .arg(root.join(artifact.dir).join("Cargo.toml"))
                 .args(["--target", "wasm32-unknown-unknown", "--release"])
                 .arg("--target-dir")
-                .arg(&target);
+                .arg(target_dir);
             if !features.is_empty() {
                 command.args(["--features", features]);
             }
             run(command, &format!("the guest {}", artifact.dir));
-            let module = target
+            let built = target_dir
                 .join("wasm32-unknown-unknown/release")
                 .join(format!("{}.wasm", artifact.package.replace('-', "_")));
+            let module = modules.join(format!("{}.wasm", artifact.constant.to_lowercase()));
+            if !linting() {
+                std::fs::copy(&built, &module).unwrap_or_else(|e| {
+                    panic!(
+                        "cannot copy {} to {}: {e}",
+                        built.display(),
+                        module.display()
+                    )
+                });
+            }
             (artifact, module)
         })
         .collect()
