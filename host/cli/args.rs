@@ -129,6 +129,18 @@ pub(crate) enum Command {
         #[arg(long)]
         allow_missing: bool,
     },
+    /// Compare runs of the same tasks and trials (each after the first against the first), from
+    /// their committed journals: per metric the difference with a paired bootstrap interval by
+    /// task, McNemar's exact test of SR, and the tasks that flip. Refuses runs that do not hold
+    /// the same trials, naming the mismatch (exit status 2).
+    Compare {
+        /// Run directories: the baseline first.
+        #[arg(required = true, num_args = 2..)]
+        runs: Vec<PathBuf>,
+        /// Print the comparisons as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Show a run directory's progress: trials committed, missing and aborted per task, the
     /// shards found with their progress, and the run's fingerprint.
     Status {

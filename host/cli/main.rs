@@ -5,6 +5,7 @@
 
 mod args;
 mod check;
+mod compare;
 mod emmoe;
 mod error;
 mod experiment;
@@ -87,6 +88,7 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
             allow_missing,
         } => shards::merge(&dirs, out, allow_missing),
         Command::Status { dir, json } => shards::status(&dir, json),
+        Command::Compare { runs, json } => compare::compare_runs(&runs, json),
         Command::Emmoe { command } => emmoe::emmoe(command),
         Command::Play { task, config, out } => experiment::play(task, &config, out),
         Command::Bench {

@@ -59,9 +59,9 @@ fn a_planner_that_always_ends_scores_zero() {
         })
         .collect();
     let report = score(&records);
-    assert_eq!(report.overall.sr, Some(0.0));
+    assert_eq!(report.overall.sr.map(|e| e.value), Some(0.0));
     assert_eq!(
-        report.overall.ser,
+        report.overall.ser.map(|e| e.value),
         Some(0.0),
         "every trial ended by End, none succeeded"
     );

@@ -123,7 +123,7 @@ fn a_faulty_planner_aborts_only_its_trial() {
     }
     let report = score(&records);
     assert_eq!(report.overall.aborted, 2);
-    assert_eq!(report.overall.sr, Some(0.0));
+    assert_eq!(report.overall.sr.map(|e| e.value), Some(0.0));
 }
 
 /// The built-in navigation, which fails as a plugin at the tick it would report done: the

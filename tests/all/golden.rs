@@ -27,7 +27,7 @@ fn the_default_experiment_keeps_its_journals_byte_for_byte() {
     let summary = experiment
         .run(&dir.path().join("run"), &mut Silent)
         .expect("runs");
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+    assert_eq!(summary.metrics.overall.sr.map(|e| e.value), Some(1.0));
     let mut names: Vec<String> = std::fs::read_dir(dir.path().join("run/journals"))
         .expect("journals")
         .map(|entry| {

@@ -3,6 +3,7 @@
 mod artifacts;
 mod battery;
 mod cli;
+mod compare;
 mod contract;
 mod determinism;
 mod emmoe;

@@ -105,7 +105,7 @@ fn a_native_skill_that_panics_fails_its_subtask_and_the_run_goes_on() {
         journal.contains("plugin `npanic` panicked in step: native pick exploded at tick 2"),
         "the panic message is recorded"
     );
-    assert_eq!(summary.metrics.overall.sr, Some(0.0));
+    assert_eq!(summary.metrics.overall.sr.map(|e| e.value), Some(0.0));
 }
 
 #[test]

@@ -62,7 +62,7 @@ fn length_framing_works_too() {
         record.ended_by_planner && record.rounds_used == 1,
         "{record:?}"
     );
-    assert_eq!(summary.metrics.overall.sr, Some(0.0));
+    assert_eq!(summary.metrics.overall.sr.map(|e| e.value), Some(0.0));
 }
 
 #[test]
@@ -184,7 +184,7 @@ fn a_python_pick_skill_scores_like_the_builtin() {
     let experiment = experiment(dir.path(), "oracle", &["t001", "t003"], 1, &extra).expect("loads");
     let summary = run(&experiment, dir.path());
     assert_eq!(
-        summary.metrics.overall.sr,
+        summary.metrics.overall.sr.map(|e| e.value),
         Some(1.0),
         "{:?}",
         summary.trials.iter().map(|t| &t.record).collect::<Vec<_>>()

@@ -51,7 +51,7 @@ fn scores_like_the_builtin_pick() {
         .run(&dir.path().join("run"), &mut homie::experiment::Silent)
         .expect("runs");
     assert_eq!(
-        summary.metrics.overall.sr,
+        summary.metrics.overall.sr.map(|e| e.value),
         Some(1.0),
         "{:?}",
         summary.trials.iter().map(|t| &t.record).collect::<Vec<_>>()

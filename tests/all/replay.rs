@@ -41,7 +41,7 @@ fn replaying_a_run_with_the_same_skills_reproduces_it() {
     let replayed = replay_config(dir.path(), &recorded.join("run"), &["t001", "t003"], "");
     let replayed = run_experiment(&replayed, dir.path());
     assert_eq!(steps(&replayed), steps(&original));
-    assert_eq!(replayed.metrics.overall.sr, Some(1.0));
+    assert_eq!(replayed.metrics.overall.sr.map(|e| e.value), Some(1.0));
 }
 
 #[test]

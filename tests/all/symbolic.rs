@@ -45,7 +45,7 @@ fn symbolic_planner_solves_bundled_tasks_in_an_experiment() {
         assert!(TrialScore::of(record).success, "{name}: TP < 1");
         assert!(record.aborted.is_none(), "{name}: {:?}", record.aborted);
     }
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+    assert_eq!(summary.metrics.overall.sr.map(|e| e.value), Some(1.0));
     assert_eq!(summary.metrics.goal_satisfied, Some(1.0));
 }
 

@@ -212,7 +212,7 @@ pub fn assert_all_succeed(summary: &homie::experiment::RunSummary) {
             trial.record
         );
     }
-    assert_eq!(summary.metrics.overall.sr, Some(1.0));
+    assert_eq!(summary.metrics.overall.sr.map(|e| e.value), Some(1.0));
 }
 
 /// Every file of a run directory (relative path → bytes), but those no two runs share: the lock,

@@ -141,11 +141,11 @@ impl SplitScore {
             trials: summary.trials,
             successes: summary.successes,
             ended: summary.ended_by_planner,
-            sr: summary.sr,
-            plwsr: summary.plwsr,
-            tp: summary.tp,
-            srr: summary.srr,
-            ser: summary.ser,
+            sr: summary.sr.map(|e| e.value),
+            plwsr: summary.plwsr.map(|e| e.value),
+            tp: summary.tp.map(|e| e.value),
+            srr: summary.srr.map(|e| e.value),
+            ser: summary.ser.map(|e| e.value),
         }
     }
 }

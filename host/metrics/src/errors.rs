@@ -29,16 +29,38 @@ pub struct ErrorGroup {
 impl ErrorGroup {
     /// The group of `records`.
     pub fn of<'a>(records: impl IntoIterator<Item = &'a TrialRecord>) -> ErrorGroup {
-        let mut trials = 0;
-        let mut steps = 0;
+        let mut tally = ErrorTally::default();
+        for record in records {
+            tally.add(record);
+        }
+        tally.finish()
+    }
+}
+
+/// The running counts behind an [`ErrorGroup`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct ErrorTally {
+    trials: usize,
+    steps: usize,
+    by_code: BTreeMap<ErrorCode, usize>,
+}
+
+impl ErrorTally {
+    /// Counts one trial's steps and errors.
+    pub(crate) fn add(&mut self, record: &TrialRecord) {
+        self.trials += 1;
+        self.steps += record.steps.len();
+        for event in &record.errors {
+            *self.by_code.entry(event.code).or_insert(0) += 1;
+        }
+    }
+
+    /// The group of every trial counted so far.
+    pub(crate) fn finish(&self) -> ErrorGroup {
         let mut by_code: BTreeMap<ErrorCode, usize> =
             ErrorCode::ALL.iter().map(|&code| (code, 0)).collect();
-        for record in records {
-            trials += 1;
-            steps += record.steps.len();
-            for event in &record.errors {
-                *by_code.entry(event.code).or_insert(0) += 1;
-            }
+        for (&code, &count) in &self.by_code {
+            *by_code.entry(code).or_insert(0) += count;
         }
         let mut by_bucket: BTreeMap<ErrorCode, usize> =
             ErrorCode::BUCKETS.iter().map(|&code| (code, 0)).collect();
@@ -46,12 +68,13 @@ impl ErrorGroup {
             *by_bucket.entry(code.paper_bucket()).or_insert(0) += count;
         }
         let total = by_code.values().sum();
+        let steps = self.steps;
         let by_bucket_per_step = by_bucket
             .iter()
             .map(|(&code, &count)| (code, ratio(count, steps)))
             .collect();
         ErrorGroup {
-            trials,
+            trials: self.trials,
             steps,
             total,
             by_code,

@@ -1,10 +1,9 @@
 //! The full report over many trials: [`score`].
 
-use crate::ratio::ratio;
-use crate::summary::Accumulator;
-use crate::{ErrorStats, SkillStat, Summary, TrialRecord, TrialScore, UsageSummary, skill_stats};
+use crate::tasks::{PassK, TaskOutcomes};
+use crate::{ErrorStats, Scorer, SkillStat, Summary, TrialRecord, UsageSummary};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 /// Every metric of a set of trials.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -23,47 +22,23 @@ pub struct MetricsReport {
     /// Share of the trials reporting a goal predicate whose goal held; `None` when none reports
     /// one.
     pub goal_satisfied: Option<f64>,
+    /// pass^k for k = 1 up to the most trials of a task.
+    pub pass_k: Vec<PassK>,
+    /// Every task's trials and successes, by task id.
+    pub tasks: BTreeMap<String, TaskOutcomes>,
     /// What a model-backed planner cost; `None` when no trial reports usage.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub usage: Option<UsageSummary>,
 }
 
-/// Scores a set of trials (normally every trial of a run: 3 per task).
+/// Scores a set of trials (normally every trial of a run: 3 per task); [`Scorer`] does the same
+/// one trial at a time.
 pub fn score(records: &[TrialRecord]) -> MetricsReport {
-    let scores: Vec<TrialScore> = records.iter().map(TrialScore::of).collect();
-    let mut overall = Accumulator::default();
-    let mut splits: BTreeMap<&str, Accumulator> = BTreeMap::new();
-    let mut attributes: BTreeMap<&str, Accumulator> = BTreeMap::new();
-    for (record, trial) in records.iter().zip(&scores) {
-        overall.add(record, trial);
-        splits
-            .entry(record.split.as_str())
-            .or_default()
-            .add(record, trial);
-        let named: BTreeSet<&str> = record.attributes.iter().map(String::as_str).collect();
-        for attribute in named {
-            attributes.entry(attribute).or_default().add(record, trial);
-        }
+    let mut scorer = Scorer::default();
+    for record in records {
+        scorer.add(record);
     }
-    let success: Vec<bool> = scores.iter().map(|s| s.success).collect();
-    let reporting = records.iter().filter_map(|r| r.goal_satisfied);
-    let (held, reported) = reporting.fold((0, 0), |(held, n), g| (held + usize::from(g), n + 1));
-    MetricsReport {
-        overall: overall.finish(),
-        by_split: finish_all(splits),
-        by_attribute: finish_all(attributes),
-        skills: skill_stats(records),
-        errors: ErrorStats::split(records, &success),
-        goal_satisfied: ratio(held, reported),
-        usage: UsageSummary::of(records),
-    }
-}
-
-fn finish_all(groups: BTreeMap<&str, Accumulator>) -> BTreeMap<String, Summary> {
-    groups
-        .into_iter()
-        .map(|(name, acc)| (name.to_string(), acc.finish()))
-        .collect()
+    scorer.finish()
 }
 
 #[cfg(test)]
@@ -111,23 +86,32 @@ mod tests {
         ];
         let report = score(&records);
         assert_eq!(report.overall.trials, 4);
-        assert_eq!(report.overall.sr, Some(0.5));
+        assert_eq!(report.overall.sr.map(|e| e.value), Some(0.5));
 
         let splits: Vec<&str> = report.by_split.keys().map(String::as_str).collect();
         assert_eq!(splits, ["test", "train"]);
         let train = &report.by_split["train"];
         assert_eq!((train.trials, train.successes), (3, 1));
-        assert_eq!(train.sr, Some(1.0 / 3.0));
-        assert_eq!(train.ser, Some(1.0 / 3.0));
-        assert_eq!(report.by_split["test"].sr, Some(1.0));
+        assert_eq!(train.sr.map(|e| e.value), Some(1.0 / 3.0));
+        assert_eq!(train.ser.map(|e| e.value), Some(1.0 / 3.0));
+        assert_eq!(report.by_split["test"].sr.map(|e| e.value), Some(1.0));
 
         let attrs: Vec<&str> = report.by_attribute.keys().map(String::as_str).collect();
         assert_eq!(attrs, ["logical", "long-horizon", "short-horizon"]);
         // The duplicated `logical` of the last record counts once.
         assert_eq!(report.by_attribute["logical"].trials, 4);
-        assert_eq!(report.by_attribute["logical"].sr, Some(0.5));
+        assert_eq!(
+            report.by_attribute["logical"].sr.map(|e| e.value),
+            Some(0.5)
+        );
         assert_eq!(report.by_attribute["short-horizon"].trials, 3);
         assert_eq!(report.by_attribute["long-horizon"].successes, 1);
+        let task = report.tasks["1"];
+        assert_eq!((task.trials, task.successes), (3, 1));
+        assert_eq!(report.tasks.len(), 2);
+        let pass: Vec<(usize, usize)> = report.pass_k.iter().map(|p| (p.k, p.tasks)).collect();
+        assert_eq!(pass, [(1, 2), (2, 1), (3, 1)]);
+        assert_eq!(report.pass_k[2].value, Some(0.0));
     }
 
     #[test]
@@ -165,8 +149,8 @@ mod tests {
         let report = score(&[good, bad, unreported]);
 
         assert_eq!(report.skills["Pick"].attempts, 4);
-        assert_eq!(report.skills["Pick"].sr, Some(0.25));
-        assert_eq!(report.skills["Go to"].sr, Some(1.0));
+        assert_eq!(report.skills["Pick"].sr.map(|e| e.value), Some(0.25));
+        assert_eq!(report.skills["Go to"].sr.map(|e| e.value), Some(1.0));
         assert_eq!(report.errors.successful.by_code[&ErrorCode::D1], 1);
         assert_eq!(report.errors.successful.trials, 1);
         assert_eq!(report.errors.failed.by_code[&ErrorCode::E1], 1);

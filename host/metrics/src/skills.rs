@@ -1,7 +1,7 @@
 //! Skill success rates from the exact attempt logs.
 
 use crate::TrialRecord;
-use crate::ratio::ratio;
+use crate::interval::Estimate;
 use homie_plugin_api::Action;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -13,8 +13,8 @@ pub struct SkillStat {
     pub attempts: usize,
     /// Successful attempts.
     pub successes: usize,
-    /// successes / attempts; `None` without attempts.
-    pub sr: Option<f64>,
+    /// successes / attempts with its Wilson interval; `None` without attempts.
+    pub sr: Option<Estimate>,
 }
 
 /// The five actions performed by skills; they are always reported, even without attempts.
@@ -30,30 +30,50 @@ const SKILL_ACTIONS: [Action; 5] = [
 /// Go to, Pick, Put, Open and Close are always present; any other action appears only when
 /// attempts of it were logged.
 pub fn skill_stats(records: &[TrialRecord]) -> BTreeMap<String, SkillStat> {
-    let mut counts: BTreeMap<String, (usize, usize)> = SKILL_ACTIONS
-        .iter()
-        .map(|action| (action.as_str().to_string(), (0, 0)))
-        .collect();
-    for attempt in records.iter().flat_map(|r| &r.attempts) {
-        let entry = counts
-            .entry(attempt.action.as_str().to_string())
-            .or_insert((0, 0));
-        entry.0 += 1;
-        if attempt.success {
-            entry.1 += 1;
+    let mut tally = SkillTally::default();
+    for record in records {
+        tally.add(record);
+    }
+    tally.finish()
+}
+
+/// The running counts behind [`skill_stats`]: (attempts, successes) per action.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SkillTally {
+    counts: BTreeMap<Action, (usize, usize)>,
+}
+
+impl SkillTally {
+    /// Counts one trial's attempts.
+    pub(crate) fn add(&mut self, record: &TrialRecord) {
+        for attempt in &record.attempts {
+            let entry = self.counts.entry(attempt.action).or_insert((0, 0));
+            entry.0 += 1;
+            entry.1 += usize::from(attempt.success);
         }
     }
-    counts
-        .into_iter()
-        .map(|(name, (attempts, successes))| {
-            let stat = SkillStat {
-                attempts,
-                successes,
-                sr: ratio(successes, attempts),
-            };
-            (name, stat)
-        })
-        .collect()
+
+    /// The statistics of every attempt counted so far, by action name.
+    pub(crate) fn finish(&self) -> BTreeMap<String, SkillStat> {
+        let mut counts: BTreeMap<String, (usize, usize)> = SKILL_ACTIONS
+            .iter()
+            .map(|action| (action.as_str().to_string(), (0, 0)))
+            .collect();
+        for (action, &count) in &self.counts {
+            counts.insert(action.as_str().to_string(), count);
+        }
+        counts
+            .into_iter()
+            .map(|(name, (attempts, successes))| {
+                let stat = SkillStat {
+                    attempts,
+                    successes,
+                    sr: Estimate::wilson(successes, attempts),
+                };
+                (name, stat)
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -95,7 +115,7 @@ mod tests {
             SkillStat {
                 attempts: 3,
                 successes: 2,
-                sr: Some(2.0 / 3.0)
+                sr: Estimate::wilson(2, 3)
             }
         );
         assert_eq!(
@@ -103,7 +123,7 @@ mod tests {
             SkillStat {
                 attempts: 4,
                 successes: 1,
-                sr: Some(0.25)
+                sr: Estimate::wilson(1, 4)
             }
         );
         assert_eq!(
@@ -111,7 +131,7 @@ mod tests {
             SkillStat {
                 attempts: 1,
                 successes: 0,
-                sr: Some(0.0)
+                sr: Estimate::wilson(0, 1)
             }
         );
         assert_eq!(
@@ -128,6 +148,6 @@ mod tests {
     fn logged_end_attempts_are_reported_too() {
         let stats = skill_stats(&[attempts(&[(Action::End, true)])]);
         assert_eq!(stats.len(), 6);
-        assert_eq!(stats["End"].sr, Some(1.0));
+        assert_eq!(stats["End"].sr.map(|e| e.value), Some(1.0));
     }
 }

@@ -1,6 +1,6 @@
 //! A fixed-width text rendering of a [`MetricsReport`].
 
-use crate::{ErrorCode, ErrorGroup, MetricsReport, Summary, UsageSummary};
+use crate::{ErrorCode, ErrorGroup, Estimate, MetricsReport, Summary, UsageSummary};
 use homie_plugin_api::Action;
 use std::fmt::Write;
 
@@ -12,8 +12,25 @@ fn percent(value: Option<f64>) -> String {
     value.map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.2}", v * 100.0))
 }
 
+/// An estimate as a percentage with one decimal and its interval (`83.3 [78.7, 87.1]`), or
+/// [`UNDEFINED`].
+fn estimate(value: Option<Estimate>) -> String {
+    value.map_or_else(
+        || UNDEFINED.to_string(),
+        |e| {
+            format!(
+                "{:.1} [{:.1}, {:.1}]",
+                e.value * 100.0,
+                e.low * 100.0,
+                e.high * 100.0
+            )
+        },
+    )
+}
+
 /// Renders `report` as three plain-text tables: the headline metrics (overall, per split, per
-/// attribute; percentages with two decimals, `—` when undefined), the skill success rates, and
+/// attribute; percentages with one decimal and their 95 % intervals, `—` when undefined), then
+/// pass^k, the skill success rates (with their intervals), and
 /// the error counts of successful and failed trials in the paper's buckets; then, for
 /// model-backed planners, requests, tokens, latency and cost.
 pub fn render_table(report: &MetricsReport) -> String {
@@ -46,68 +63,97 @@ fn render_usage(out: &mut String, usage: &UsageSummary) {
     }
 }
 
+/// Writes `rows` (the first is the header) as columns one space apart, each as wide as its widest
+/// cell: the first left-aligned, the others right-aligned.
+fn write_columns(out: &mut String, rows: &[Vec<String>]) {
+    let columns = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..columns)
+        .map(|c| {
+            let cells = rows.iter().filter_map(|row| row.get(c));
+            cells.map(|cell| cell.chars().count()).max().unwrap_or(0)
+        })
+        .collect();
+    for row in rows {
+        let mut line = String::new();
+        for (c, (cell, &width)) in row.iter().zip(&widths).enumerate() {
+            let _ = match c {
+                0 => write!(line, "{cell:<width$}"),
+                _ => write!(line, " {cell:>width$}"),
+            };
+        }
+        let _ = writeln!(out, "{}", line.trim_end());
+    }
+}
+
 fn render_summaries(out: &mut String, report: &MetricsReport) {
-    let mut rows: Vec<(String, &Summary)> = vec![("overall".to_string(), &report.overall)];
-    rows.extend(
+    let mut groups: Vec<(String, &Summary)> = vec![("overall".to_string(), &report.overall)];
+    groups.extend(
         report
             .by_split
             .iter()
             .map(|(name, s)| (format!("split {name}"), s)),
     );
-    rows.extend(
+    groups.extend(
         report
             .by_attribute
             .iter()
             .map(|(name, s)| (format!("attribute {name}"), s)),
     );
-    let width = rows
-        .iter()
-        .map(|(label, _)| label.chars().count())
-        .chain(std::iter::once("group".len()))
-        .max()
-        .unwrap_or(0);
-    let _ = writeln!(
-        out,
-        "{:<width$} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
-        "group", "trials", "SR %", "PLWSR %", "TP %", "SRR %", "SER %"
-    );
-    for (label, s) in rows {
-        let _ = writeln!(
-            out,
-            "{:<width$} {:>7} {:>7} {:>7} {:>7} {:>7} {:>7}",
+    let header = [
+        "group", "trials", "SR %", "PLWSR %", "TP %", "SRR %", "SER %",
+    ];
+    let mut rows = vec![header.map(str::to_string).to_vec()];
+    rows.extend(groups.into_iter().map(|(label, s)| {
+        vec![
             label,
-            s.trials,
-            percent(s.sr),
-            percent(s.plwsr),
-            percent(s.tp),
-            percent(s.srr),
-            percent(s.ser),
-        );
-    }
+            s.trials.to_string(),
+            estimate(s.sr),
+            estimate(s.plwsr),
+            estimate(s.tp),
+            estimate(s.srr),
+            estimate(s.ser),
+        ]
+    }));
+    write_columns(out, &rows);
     if let Some(goal) = report.goal_satisfied {
         let _ = writeln!(out, "goal satisfied: {}%", percent(Some(goal)));
     }
+    render_pass_k(out, report);
+}
+
+/// One line: `pass^k %` for every k (the share of tasks whose k trials all succeed).
+fn render_pass_k(out: &mut String, report: &MetricsReport) {
+    if report.pass_k.is_empty() {
+        return;
+    }
+    let values: Vec<String> = report
+        .pass_k
+        .iter()
+        .map(|p| {
+            let value = p
+                .value
+                .map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.1}", v * 100.0));
+            format!("k={} {value}", p.k)
+        })
+        .collect();
+    let _ = writeln!(out, "pass^k %: {}", values.join(", "));
 }
 
 fn render_skills(out: &mut String, report: &MetricsReport) {
-    let _ = writeln!(
-        out,
-        "{:<6} {:>8} {:>9} {:>7}",
-        "skill", "attempts", "successes", "SR %"
-    );
+    let header = ["skill", "attempts", "successes", "SR %"];
+    let mut rows = vec![header.map(str::to_string).to_vec()];
     let known = Action::ALL.iter().map(|a| a.as_str());
-    for name in known.filter(|name| report.skills.contains_key(*name)) {
+    for name in known {
         if let Some(stat) = report.skills.get(name) {
-            let _ = writeln!(
-                out,
-                "{:<6} {:>8} {:>9} {:>7}",
-                name,
-                stat.attempts,
-                stat.successes,
-                percent(stat.sr)
-            );
+            rows.push(vec![
+                name.to_string(),
+                stat.attempts.to_string(),
+                stat.successes.to_string(),
+                estimate(stat.sr),
+            ]);
         }
     }
+    write_columns(out, &rows);
 }
 
 fn render_errors(out: &mut String, report: &MetricsReport) {
@@ -206,17 +252,18 @@ mod tests {
     }
 
     #[test]
-    fn headline_table_is_fixed_width() {
+    fn headline_table_has_intervals_in_aligned_columns() {
         let text = render_table(&report());
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
-            lines[..5],
+            lines[..6],
             [
-                "group              trials    SR % PLWSR %    TP %   SRR %   SER %",
-                "overall                 2   50.00   37.50   66.67   50.00  100.00",
-                "split test              1    0.00    0.00   33.33    0.00       —",
-                "split train             1  100.00   75.00  100.00  100.00  100.00",
-                "attribute logical       1  100.00   75.00  100.00  100.00  100.00",
+                "group             trials                SR %           PLWSR %                 TP %                SRR %               SER %",
+                "overall                2    50.0 [9.5, 90.5]  37.5 [0.0, 75.0]   66.7 [33.3, 100.0]    50.0 [0.0, 100.0] 100.0 [20.7, 100.0]",
+                "split test             1     0.0 [0.0, 79.3]    0.0 [0.0, 0.0]    33.3 [33.3, 33.3]       0.0 [0.0, 0.0]                   —",
+                "split train            1 100.0 [20.7, 100.0] 75.0 [75.0, 75.0] 100.0 [100.0, 100.0] 100.0 [100.0, 100.0] 100.0 [20.7, 100.0]",
+                "attribute logical      1 100.0 [20.7, 100.0] 75.0 [75.0, 75.0] 100.0 [100.0, 100.0] 100.0 [100.0, 100.0] 100.0 [20.7, 100.0]",
+                "pass^k %: k=1 50.0",
             ]
         );
     }
@@ -225,45 +272,45 @@ mod tests {
     fn skill_and_error_tables() {
         let text = render_table(&report());
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[5], "");
+        assert_eq!(lines[6], "");
         assert_eq!(
-            lines[6..12],
+            lines[7..13],
             [
-                "skill  attempts successes    SR %",
-                "Go to         1         1  100.00",
-                "Pick          2         1   50.00",
-                "Put           0         0       —",
-                "Open          0         0       —",
-                "Close         0         0       —",
+                "skill attempts successes                SR %",
+                "Go to        1         1 100.0 [20.7, 100.0]",
+                "Pick         2         1    50.0 [9.5, 90.5]",
+                "Put          0         0                   —",
+                "Open         0         0                   —",
+                "Close        0         0                   —",
             ]
         );
-        assert_eq!(lines[12], "");
+        assert_eq!(lines[13], "");
         assert_eq!(
-            lines[13],
+            lines[14],
             "error  successful per step %     failed per step %"
         );
         assert_eq!(
-            lines[14],
+            lines[15],
             "F1              0       0.00          0       0.00"
         );
         assert_eq!(
-            lines[15],
+            lines[16],
             "F2              0       0.00          1      50.00"
         );
         assert_eq!(
-            lines[23],
+            lines[24],
             "E2              1      25.00          0       0.00"
         );
         assert_eq!(
-            lines[24],
+            lines[25],
             "total           1      25.00          1      50.00"
         );
-        assert_eq!(lines[25], "steps           4                     2");
+        assert_eq!(lines[26], "steps           4                     2");
         assert_eq!(
-            lines[26],
+            lines[27],
             "E2 includes E (time-outs): 1 in successful trials, 0 in failed trials"
         );
-        assert_eq!(lines.len(), 27);
+        assert_eq!(lines.len(), 28);
     }
 
     #[test]
@@ -304,9 +351,7 @@ mod tests {
     fn empty_report_renders_dashes() {
         let text = render_table(&score(&[]));
         let overall = text.lines().nth(1).expect("overall row");
-        assert_eq!(
-            overall,
-            "overall       0       —       —       —       —       —"
-        );
+        assert_eq!(overall, "overall      0    —       —    —     —     —");
+        assert!(!text.contains("pass^k"));
     }
 }

@@ -1,6 +1,7 @@
 //! What a model-backed planner cost over a set of trials: requests, tokens, latency and price.
 
 use crate::TrialRecord;
+use homie_plugin_api::Usage;
 use serde::{Deserialize, Serialize};
 
 /// Planner usage summed over the trials that report one ([`TrialRecord::usage`]).
@@ -28,15 +29,36 @@ pub struct UsageSummary {
 impl UsageSummary {
     /// The summary of `records`, or `None` when no trial reports usage.
     pub fn of<'a>(records: impl IntoIterator<Item = &'a TrialRecord>) -> Option<UsageSummary> {
-        let usages: Vec<_> = records.into_iter().filter_map(|r| r.usage).collect();
-        if usages.is_empty() {
+        let mut tally = UsageTally::default();
+        for record in records {
+            tally.add(record);
+        }
+        tally.finish()
+    }
+}
+
+/// The running sums behind a [`UsageSummary`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct UsageTally {
+    trials: usize,
+    total: Usage,
+}
+
+impl UsageTally {
+    /// Adds one trial's usage, when it reports one.
+    pub(crate) fn add(&mut self, record: &TrialRecord) {
+        if let Some(usage) = record.usage {
+            self.trials += 1;
+            self.total = self.total.plus(usage);
+        }
+    }
+
+    /// The summary of every reporting trial so far, or `None` when none reported.
+    pub(crate) fn finish(&self) -> Option<UsageSummary> {
+        let (trials, total) = (self.trials, self.total);
+        if trials == 0 {
             return None;
         }
-        let total = usages
-            .iter()
-            .copied()
-            .fold(homie_plugin_api::Usage::default(), |a, b| a.plus(b));
-        let trials = usages.len();
         let per_trial = |v: f64| v / trials as f64;
         Some(UsageSummary {
             trials,
@@ -59,7 +81,6 @@ impl UsageSummary {
 mod tests {
     use super::*;
     use crate::fixtures::{go, ok, record};
-    use homie_plugin_api::Usage;
 
     fn with_usage(usage: Option<Usage>) -> TrialRecord {
         let mut r = record(

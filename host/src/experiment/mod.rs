@@ -10,6 +10,7 @@ mod load;
 pub mod manifest;
 pub mod merge;
 pub mod observer;
+pub mod records;
 pub mod resume;
 pub mod run_dir;
 pub(crate) mod schedule;
