@@ -131,16 +131,60 @@ fn is_line_prefix(c: char) -> bool {
         || c.is_ascii_digit()
 }
 
-fn line_start(text: &str, at: usize) -> usize {
-    text[..at].rfind('\n').map_or(0, |k| k + 1)
-}
-
 fn line_end(text: &str, at: usize) -> usize {
     text[at..].find('\n').map_or(text.len(), |k| at + k)
 }
 
-/// Where the content of a label found at `start..after` begins, if it is a label.
-fn label_content(text: &str, start: usize, after: usize) -> Option<usize> {
+/// The line around a position that only moves forward, with how far the line's leading run of
+/// [`is_line_prefix`] characters reaches: each line is measured once, so finding the labels of
+/// an answer stays linear in its length however many labels share a line.
+struct LineCursor<'t> {
+    text: &'t str,
+    start: usize,
+    end: usize,
+    prefix_end: usize,
+}
+
+impl<'t> LineCursor<'t> {
+    fn new(text: &'t str) -> LineCursor<'t> {
+        let mut cursor = LineCursor {
+            text,
+            start: 0,
+            end: 0,
+            prefix_end: 0,
+        };
+        cursor.enter(0);
+        cursor
+    }
+
+    /// Measures the line starting at `start`.
+    fn enter(&mut self, start: usize) {
+        self.start = start;
+        self.end = line_end(self.text, start);
+        let line = &self.text[start..self.end];
+        self.prefix_end = start
+            + line
+                .char_indices()
+                .find(|&(_, c)| !is_line_prefix(c))
+                .map_or(line.len(), |(k, _)| k);
+    }
+
+    /// Moves to the line holding `at` (no earlier than the current line's start).
+    fn move_to(&mut self, at: usize) {
+        while at > self.end {
+            self.enter(self.end + 1);
+        }
+    }
+
+    /// Whether everything between the line's start and `at` may precede a label.
+    fn prefix_only(&self, at: usize) -> bool {
+        at <= self.prefix_end
+    }
+}
+
+/// Where the content of a label found at `start..after` (on the cursor's line) begins, if it is
+/// a label.
+fn label_content(text: &str, line: &LineCursor, start: usize, after: usize) -> Option<usize> {
     let skipped: usize = text[after..]
         .chars()
         .take_while(|&c| is_decoration(c))
@@ -153,19 +197,18 @@ fn label_content(text: &str, start: usize, after: usize) -> Option<usize> {
         _ => {}
     }
     // A label alone on its (decorated) line, like `### Subtask` or `**Model**`.
-    let end = line_end(text, pos);
-    let tail_ok = text[pos..end].chars().all(|c| is_decoration(c) || c == '#');
-    let prefix_ok = text[line_start(text, start)..start]
-        .chars()
-        .all(is_line_prefix);
-    (tail_ok && prefix_ok).then_some(end)
+    let rest = &text[pos..];
+    let tail = rest
+        .find(|c: char| !(is_decoration(c) || c == '#'))
+        .unwrap_or(rest.len());
+    let tail_ok = rest[tail..].starts_with('\n') || tail == rest.len();
+    (tail_ok && line.prefix_only(start)).then_some(pos + tail)
 }
 
-/// Where the content preceding a label found at `start` ends.
-fn region_end(text: &str, start: usize) -> usize {
-    let ls = line_start(text, start);
-    if text[ls..start].chars().all(is_line_prefix) {
-        return ls;
+/// Where the content preceding a label found at `start` (on the cursor's line) ends.
+fn region_end(text: &str, line: &LineCursor, start: usize) -> usize {
+    if line.prefix_only(start) {
+        return line.start;
     }
     let back: usize = text[..start]
         .chars()
@@ -179,6 +222,7 @@ fn region_end(text: &str, start: usize) -> usize {
 fn find_labels(text: &str) -> Vec<Found> {
     let bytes = text.as_bytes();
     let mut found = Vec::new();
+    let mut line = LineCursor::new(text);
     let mut i = 0;
     while i < bytes.len() {
         let matched = LABELS.iter().find(|(_, word)| {
@@ -187,15 +231,16 @@ fn find_labels(text: &str) -> Vec<Found> {
                 .is_some_and(|b| b.eq_ignore_ascii_case(word.as_bytes()))
         });
         if let Some(&(label, word)) = matched {
+            line.move_to(i);
             // `i` is a char boundary: the byte there is an ASCII letter.
             let prev_ok = text[..i]
                 .chars()
                 .next_back()
                 .is_none_or(|c| !c.is_alphanumeric());
-            if prev_ok && let Some(content) = label_content(text, i, i + word.len()) {
+            if prev_ok && let Some(content) = label_content(text, &line, i, i + word.len()) {
                 found.push(Found {
                     label,
-                    region_end: region_end(text, i),
+                    region_end: region_end(text, &line, i),
                     content,
                 });
                 i = content;
@@ -496,6 +541,19 @@ mod tests {
         assert_eq!(p.subtask(), Some(Subtask::new(Action::GoTo, "living room")));
         let p = ok("Subtask: [Put,  red apple ,  kitchen counter top ]");
         assert_eq!(p.args, args(&["red apple", "kitchen counter top"]));
+    }
+
+    #[test]
+    fn thousands_of_labels_on_one_line_still_find_the_subtask() {
+        // Each label used to rescan its whole line: this answer took quadratic time.
+        let noise = "Subtask] Model] ".repeat(4000);
+        let text = format!("Analysis: {noise}\n### Subtask\n[Pick, apple]\n**Model**\npick");
+        let parsed = parse_response(&text).expect("parses");
+        assert_eq!(parsed.subtask(), Some(Subtask::new(Action::Pick, "apple")));
+        assert_eq!(parsed.model.as_deref(), Some("pick"));
+        let inline = format!("{noise}Subtask: [Go to, sofa] Model: navigate");
+        let parsed = parse_response(&inline).expect("parses");
+        assert_eq!(parsed.subtask(), Some(Subtask::new(Action::GoTo, "sofa")));
     }
 
     #[test]
