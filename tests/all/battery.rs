@@ -190,23 +190,24 @@ fn clean_run(dir: &Path, only: &[&str]) {
     run_sampled(dir, &config(dir, "clean", only, ""));
 }
 
-/// Whether the battery can run here (it samples `/proc`).
-fn on_linux() -> bool {
-    let here = Path::new("/proc/self/status").exists();
-    if !here {
+/// A directory holding a clean run of `clean` (the trials the hostile runs are compared with),
+/// or `None` where the battery cannot run (it samples `/proc`, so it needs Linux).
+fn prepared(clean: &[&str]) -> Option<tempfile::TempDir> {
+    if !Path::new("/proc/self/status").exists() {
         eprintln!("no /proc: the battery needs Linux");
+        return None;
     }
-    here
+    let dir = tempfile::tempdir().expect("tempdir");
+    clean_run(dir.path(), clean);
+    Some(dir)
 }
 
 #[test]
 fn every_hostile_process_skill_fails_only_its_subtask_within_bounds() {
-    if !on_linux() {
+    let Some(dir) = prepared(&["t001"]) else {
         return;
-    }
-    let dir = tempfile::tempdir().expect("tempdir");
+    };
     let dir = dir.path();
-    clean_run(dir, &["t001"]);
     let cases = [
         ("crash", "", "exited"),
         ("hang", "timeout_seconds = 0.3", "no answer within 0.3 s"),
@@ -239,12 +240,10 @@ fn every_hostile_process_skill_fails_only_its_subtask_within_bounds() {
 
 #[test]
 fn every_hostile_component_fails_only_its_subtask_within_bounds() {
-    if !on_linux() {
+    let Some(dir) = prepared(&["t008"]) else {
         return;
-    }
-    let dir = tempfile::tempdir().expect("tempdir");
+    };
     let dir = dir.path();
-    clean_run(dir, &["t008"]);
     // The fixture answers 2 MiB on `mug` (t009), traps on `remote` (t002), allocates without
     // bound on `milk` (t003) and loops forever on `banana` (t004); t008 picks nothing.
     let options = "timeout_seconds = 0.2\nmemory_mib = 32";
@@ -265,12 +264,10 @@ fn every_hostile_component_fails_only_its_subtask_within_bounds() {
 
 #[test]
 fn a_panicking_native_skill_fails_only_its_subtask_within_bounds() {
-    if !on_linux() {
+    let Some(dir) = prepared(&["t008"]) else {
         return;
-    }
-    let dir = tempfile::tempdir().expect("tempdir");
+    };
     let dir = dir.path();
-    clean_run(dir, &["t008"]);
     let bindings = pick_plugin("native", Path::new(artifacts::NATIVE_PANIC), "");
     run_sampled(dir, &config(dir, "native", &["t001", "t008"], &bindings));
     assert_same_as_clean(dir, "native", "t008", NATIVE_PANIC_NAME);

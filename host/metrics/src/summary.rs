@@ -260,6 +260,16 @@ mod tests {
         )
     }
 
+    /// Two successes of task 1 and two failures of task 2.
+    fn mixed() -> [TrialRecord; 4] {
+        [
+            success_with_replans(),
+            clean_success(),
+            wrong_end(),
+            capped(),
+        ]
+    }
+
     fn close(actual: Option<Estimate>, expected: f64) {
         let value = actual.expect("defined").value;
         assert!((value - expected).abs() < 1e-12, "{value} != {expected}");
@@ -291,12 +301,7 @@ mod tests {
 
     #[test]
     fn mixed_group() {
-        let records = [
-            success_with_replans(),
-            clean_success(),
-            wrong_end(),
-            capped(),
-        ];
+        let records = mixed();
         let summary = Summary::of(&records);
         assert_eq!(summary.trials, 4);
         assert_eq!(summary.successes, 2);
@@ -318,12 +323,7 @@ mod tests {
         use crate::interval::{IntervalMethod, Z95, wilson};
         // Task 1 succeeds twice, task 2 never (TP 1/3 twice): resampling the two tasks gives
         // TP 1, 2/3 or 1/3 with chances 1/4, 1/2, 1/4, so the interval reaches both extremes.
-        let records = [
-            success_with_replans(),
-            clean_success(),
-            wrong_end(),
-            capped(),
-        ];
+        let records = mixed();
         let summary = Summary::of(&records);
         let sr = summary.sr.expect("defined");
         assert_eq!(sr.method, IntervalMethod::Wilson);
