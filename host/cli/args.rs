@@ -141,6 +141,23 @@ pub(crate) enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Export a run's committed journals as training data: `sft`, one sample per successful
+    /// subtask (styles `openai`, the default, and `sharegpt` for LLaMA-Factory, with its
+    /// dataset_info.json entry); `dpo`, one pair per failed round whose re-plan succeeded
+    /// (styles `trl`, the default, and `openai`, TRL's conversational form). Says how many
+    /// rounds it left out and why.
+    Export {
+        /// `sft` or `dpo`.
+        format: String,
+        /// The run directory.
+        run: PathBuf,
+        /// The JSON-lines file to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// The layout: `openai`, `sharegpt` (sft) or `trl` (dpo).
+        #[arg(long)]
+        style: Option<String>,
+    },
     /// Show a run directory's progress: trials committed, missing and aborted per task, the
     /// shards found with their progress, and the run's fingerprint.
     Status {

@@ -9,6 +9,7 @@ mod compare;
 mod emmoe;
 mod error;
 mod experiment;
+mod export;
 mod plugins;
 mod progress;
 mod shards;
@@ -89,6 +90,12 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
         } => shards::merge(&dirs, out, allow_missing),
         Command::Status { dir, json } => shards::status(&dir, json),
         Command::Compare { runs, json } => compare::compare_runs(&runs, json),
+        Command::Export {
+            format,
+            run,
+            out,
+            style,
+        } => export::export_run(&format, &run, &out, style.as_deref()),
         Command::Emmoe { command } => emmoe::emmoe(command),
         Command::Play { task, config, out } => experiment::play(task, &config, out),
         Command::Bench {

@@ -5,6 +5,7 @@
 
 pub mod conformance;
 pub mod experiment;
+pub mod export;
 pub mod goals;
 pub mod ground;
 pub mod journal;

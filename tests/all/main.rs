@@ -10,6 +10,7 @@ mod emmoe;
 mod error_kinds;
 mod errors;
 mod experiment;
+mod export;
 mod faults;
 mod fuzz;
 mod golden;

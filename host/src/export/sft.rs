@@ -1,0 +1,135 @@
+//! Supervised fine-tuning samples: one per successful subtask, its prompt as the planner saw it
+//! (the system prompt and the round instruction, which holds every earlier subtask in its
+//! history) and the planner's answer.
+
+use super::{ExportError, Style, Trial};
+use serde_json::{Value, json};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Why a successful round is left out.
+pub(crate) const FAILED_TRIAL_END: &str = "an End that closed a failed trial";
+
+/// The samples of `trial` in `style` (OpenAI or ShareGPT), counting what is left out.
+pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize>) -> Vec<Value> {
+    let mut records = Vec::new();
+    for turn in trial.turns.iter().flatten().filter(|t| t.success) {
+        if turn.end && !trial.success {
+            *skipped.entry(FAILED_TRIAL_END.to_string()).or_insert(0) += 1;
+            continue;
+        }
+        records.push(match style {
+            Style::ShareGpt => json!({
+                "system": trial.system,
+                "conversations": [
+                    {"from": "human", "value": turn.prompt},
+                    {"from": "gpt", "value": turn.answer},
+                ],
+            }),
+            _ => json!({
+                "messages": [
+                    {"role": "system", "content": trial.system},
+                    {"role": "user", "content": turn.prompt},
+                    {"role": "assistant", "content": turn.answer},
+                ],
+            }),
+        });
+    }
+    records
+}
+
+/// Adds (or replaces) the entry of the ShareGPT file `out` in `dataset_info.json` beside it,
+/// named after the file's stem, as LLaMA-Factory reads it; returns that file.
+pub fn write_dataset_info(out: &Path) -> Result<PathBuf, ExportError> {
+    let path = out.with_file_name("dataset_info.json");
+    let failed = |message: String| ExportError::Write {
+        path: path.clone(),
+        message,
+    };
+    let mut info: serde_json::Map<String, Value> = match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text)
+            .map_err(|e| failed(format!("not a dataset_info.json object: {e}")))?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => serde_json::Map::new(),
+        Err(e) => return Err(failed(e.to_string())),
+    };
+    let file_name = out.file_name().unwrap_or_default().to_string_lossy();
+    let stem = out.file_stem().unwrap_or_default().to_string_lossy();
+    info.insert(
+        stem.into_owned(),
+        json!({
+            "file_name": file_name,
+            "formatting": "sharegpt",
+            "columns": {"messages": "conversations", "system": "system"},
+            "tags": {
+                "role_tag": "from",
+                "content_tag": "value",
+                "user_tag": "human",
+                "assistant_tag": "gpt",
+            },
+        }),
+    );
+    let text = serde_json::to_string_pretty(&info).map_err(|e| failed(e.to_string()))?;
+    std::fs::write(&path, text + "\n").map_err(|e| failed(e.to_string()))?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::turns::tests::{trial, turn};
+
+    #[test]
+    fn successful_subtasks_become_samples_in_both_styles() {
+        let t = trial(
+            true,
+            vec![
+                turn(1, "[Open, fridge]", false),
+                turn(2, "[Go to, fridge]", true),
+                None,
+                turn(4, "[End]", true),
+            ],
+        );
+        let mut skipped = BTreeMap::new();
+        let openai = records(&t, Style::OpenAi, &mut skipped);
+        assert_eq!(openai.len(), 2);
+        assert_eq!(
+            openai[0],
+            json!({"messages": [
+                {"role": "system", "content": "system"},
+                {"role": "user", "content": "instruction 2"},
+                {"role": "assistant", "content": "[Go to, fridge]"},
+            ]})
+        );
+        let sharegpt = records(&t, Style::ShareGpt, &mut skipped);
+        assert_eq!(sharegpt[1]["conversations"][1]["value"], "[End]");
+        assert_eq!(sharegpt[1]["system"], "system");
+        assert!(skipped.is_empty());
+    }
+
+    #[test]
+    fn the_end_of_a_failed_trial_is_left_out_and_counted() {
+        let t = trial(
+            false,
+            vec![turn(1, "[Go to, fridge]", true), turn(2, "[End]", true)],
+        );
+        let mut skipped = BTreeMap::new();
+        assert_eq!(records(&t, Style::OpenAi, &mut skipped).len(), 1);
+        assert_eq!(skipped[FAILED_TRIAL_END], 1);
+    }
+
+    #[test]
+    fn the_dataset_info_entry_is_added_beside_other_entries() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        std::fs::write(
+            dir.path().join("dataset_info.json"),
+            r#"{"other": {"file_name": "o"}}"#,
+        )
+        .expect("write");
+        let path = write_dataset_info(&dir.path().join("homie.jsonl")).expect("written");
+        let info: Value =
+            serde_json::from_str(&std::fs::read_to_string(path).expect("read")).expect("json");
+        assert_eq!(info["other"]["file_name"], "o");
+        assert_eq!(info["homie"]["file_name"], "homie.jsonl");
+        assert_eq!(info["homie"]["formatting"], "sharegpt");
+    }
+}

@@ -1,0 +1,190 @@
+//! `homie export` on a scripted run with a known failure and re-plan: the SFT samples and the
+//! DPO pair are exactly those computed by hand from the run's journal.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// Runs `homie` with `args`.
+fn homie(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_homie"))
+        .args(args)
+        .output()
+        .expect("homie runs")
+}
+
+/// The answers: Open before going there (refused: too far), then Go to, Open and End.
+const SCRIPT: &str = "Analysis: The fridge is in the kitchen.\nSubtask: [Open, fridge]\nModel: open\n\
+---\nAnalysis: I must go there first.\nSubtask: [Go to, fridge]\nModel: navigate\n\
+---\nAnalysis: Now open it.\nSubtask: [Open, fridge]\nModel: open\n\
+---\nAnalysis: Done.\nSubtask: [End]\nModel: navigate\n";
+
+/// The scripted run of t008 ("Open the fridge"); returns its directory.
+fn scripted_run(dir: &Path) -> PathBuf {
+    std::fs::write(dir.join("script.txt"), SCRIPT).expect("script");
+    let config = dir.join("scripted.toml");
+    let text = format!(
+        "[experiment]\nname = \"scripted\"\ntasks = [{:?}]\nonly = [\"t008\"]\ntrials = 1\n\
+         output = {:?}\n\n[planner]\nname = \"scripted\"\n[planner.options]\nscript = {:?}\n\n\
+         [images]\ntop_down = false\n",
+        homie_tests::root()
+            .join("scenes/tasks")
+            .display()
+            .to_string(),
+        dir.display().to_string(),
+        dir.join("script.txt").display().to_string()
+    );
+    std::fs::write(&config, text).expect("config");
+    let out = homie(&["run", &config.display().to_string(), "--quiet"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir.join("scripted")
+}
+
+/// The JSON lines of `path`.
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .expect("export")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("a JSON line"))
+        .collect()
+}
+
+/// (system prompt, [(prompt, answer, success)]) of the run's one journal.
+fn journal(run: &Path) -> (String, Vec<(String, String, bool)>) {
+    let text = std::fs::read_to_string(run.join("journals/t008-1.jsonl")).expect("journal");
+    let lines: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    let system = lines[0]["system_prompt"]
+        .as_str()
+        .expect("system")
+        .to_string();
+    let rounds = lines
+        .iter()
+        .filter(|l| l["kind"] == "round")
+        .map(|l| {
+            let ask = &l["asks"][0];
+            let text = |v: &serde_json::Value| v.as_str().expect("text").to_string();
+            (
+                text(&ask["prompt"]),
+                text(&ask["response"]),
+                l["success"] == true,
+            )
+        })
+        .collect();
+    (system, rounds)
+}
+
+fn export(args: &[&str]) -> String {
+    let out = homie(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+#[test]
+fn sft_and_dpo_exports_equal_the_hand_computed_records() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = scripted_run(dir.path());
+    let (system, rounds) = journal(&run);
+    let success: Vec<bool> = rounds.iter().map(|r| r.2).collect();
+    assert_eq!(success, [false, true, true, true], "the script's rounds");
+    let run_arg = run.display().to_string();
+
+    let dpo = dir.path().join("out/dpo.jsonl");
+    let said = export(&[
+        "export",
+        "dpo",
+        &run_arg,
+        "--out",
+        &dpo.display().to_string(),
+    ]);
+    assert!(
+        said.starts_with("1 records from 1 trials written to"),
+        "{said}"
+    );
+    assert_eq!(
+        lines(&dpo),
+        [serde_json::json!({
+            "prompt": rounds[0].0,
+            "chosen": rounds[1].1,
+            "rejected": rounds[0].1,
+        })]
+    );
+
+    let sft = dir.path().join("out/sft.jsonl");
+    export(&[
+        "export",
+        "sft",
+        &run_arg,
+        "--out",
+        &sft.display().to_string(),
+    ]);
+    let expected: Vec<serde_json::Value> = rounds[1..]
+        .iter()
+        .map(|(prompt, answer, _)| {
+            serde_json::json!({"messages": [
+                {"role": "system", "content": system},
+                {"role": "user", "content": prompt},
+                {"role": "assistant", "content": answer},
+            ]})
+        })
+        .collect();
+    assert_eq!(lines(&sft), expected);
+
+    let share = dir.path().join("out/homie-sft.jsonl");
+    let said = export(&[
+        "export",
+        "sft",
+        &run_arg,
+        "--out",
+        &share.display().to_string(),
+        "--style",
+        "sharegpt",
+    ]);
+    assert!(said.contains("dataset_info.json"), "{said}");
+    assert_eq!(
+        lines(&share)[0]["conversations"][1]["value"],
+        rounds[1].1.as_str()
+    );
+    let info = std::fs::read_to_string(dir.path().join("out/dataset_info.json")).expect("info");
+    assert!(info.contains("\"homie-sft\""), "{info}");
+
+    // The same run exports the same bytes.
+    let again = dir.path().join("out/dpo-again.jsonl");
+    export(&[
+        "export",
+        "dpo",
+        &run_arg,
+        "--out",
+        &again.display().to_string(),
+    ]);
+    assert_eq!(
+        std::fs::read(&dpo).expect("a"),
+        std::fs::read(&again).expect("b")
+    );
+}
+
+#[test]
+fn export_refuses_a_style_of_another_format_and_a_directory_without_journals() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("x.jsonl").display().to_string();
+    let none = dir.path().display().to_string();
+    let refused = homie(&["export", "dpo", &none, "--out", &out, "--style", "sharegpt"]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("does not apply"));
+    let refused = homie(&["export", "sft", &none, "--out", &out]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("no committed journals"));
+    let refused = homie(&["export", "csv", &none, "--out", &out]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("unknown export format"));
+    assert!(!Path::new(&out).exists(), "a refused export writes nothing");
+}
