@@ -13,8 +13,11 @@
 //! cases per target:
 //!
 //! ```text
-//! HOMIE_FUZZ_CASES=1000000 cargo test --release --test all -- fuzz:: --test-threads 2
+//! HOMIE_FUZZ_CASES=1000000 cargo test --test all -- fuzz:: --test-threads 2
 //! ```
+//!
+//! (the test profile optimises dependencies, so this reuses the test build; on two cores the
+//! slowest target, scenes, takes about half an hour).
 
 use homie::source::{Source, SourceError};
 use homie_plugin_api::protocol::Framing;
