@@ -319,7 +319,9 @@ proptest! {
     fn hostile_skill_commands_keep_the_world_finite(
         commands in prop::collection::vec(command(), 1..20)
     ) {
-        let task = homie_tests::bundled_task("t001");
+        static TASK: std::sync::OnceLock<std::sync::Arc<homie::task::Task>> =
+            std::sync::OnceLock::new();
+        let task = TASK.get_or_init(|| homie_tests::bundled_task("t001"));
         let mut world = homie::world::World::new(
             std::sync::Arc::clone(&task.scene),
             homie_plugin_api::RobotSpec::default(),
