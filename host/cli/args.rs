@@ -142,8 +142,9 @@ pub(crate) enum Command {
         json: bool,
     },
     /// Export a run's committed journals as training data: `sft`, one sample per successful
-    /// subtask (styles `openai`, the default, and `sharegpt` for LLaMA-Factory, with its
-    /// dataset_info.json entry); `dpo`, one pair per failed round whose re-plan succeeded
+    /// subtask (styles `openai`, the default; `sharegpt` for LLaMA-Factory, with its
+    /// dataset_info.json entry; `llava`, EMMOE's sample with the round's four views);
+    /// `dpo`, one pair per failed round whose re-plan succeeded
     /// (styles `trl`, the default, and `openai`, TRL's conversational form). Says how many
     /// rounds it left out and why.
     Export {
@@ -154,7 +155,7 @@ pub(crate) enum Command {
         /// The JSON-lines file to write.
         #[arg(long)]
         out: PathBuf,
-        /// The layout: `openai`, `sharegpt` (sft) or `trl` (dpo).
+        /// The layout: `openai`, `sharegpt`, `llava` (sft) or `trl`, `openai` (dpo).
         #[arg(long)]
         style: Option<String>,
     },

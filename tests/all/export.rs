@@ -157,6 +157,23 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     let info = std::fs::read_to_string(dir.path().join("out/dataset_info.json")).expect("info");
     assert!(info.contains("\"homie-sft\""), "{info}");
 
+    // This run rendered no views: every LLaVA sample is left out, and said so.
+    let llava = dir.path().join("out/llava.jsonl");
+    let said = export(&[
+        "export",
+        "sft",
+        &run_arg,
+        "--out",
+        &llava.display().to_string(),
+        "--style",
+        "llava",
+    ]);
+    assert!(said.starts_with("0 records"), "{said}");
+    assert!(
+        said.contains("skipped 3: the run rendered no views"),
+        "{said}"
+    );
+
     // The same run exports the same bytes.
     let again = dir.path().join("out/dpo-again.jsonl");
     export(&[

@@ -39,6 +39,10 @@ pub enum Style {
     ShareGpt,
     /// TRL's standard preference form: `prompt`, `chosen`, `rejected` as plain text (DPO only).
     Trl,
+    /// EMMOE's own SFT sample (LLaVA style): `id`, the round's four first-person views as
+    /// `image` (paths relative to the run directory, front, left, back, right) and the
+    /// `conversations`; rounds the run rendered no views for are left out (SFT only).
+    Llava,
 }
 
 /// A format or style name that is not one of homie's.
@@ -72,10 +76,11 @@ impl FromStr for Style {
             "openai" => Ok(Style::OpenAi),
             "sharegpt" => Ok(Style::ShareGpt),
             "trl" => Ok(Style::Trl),
+            "llava" => Ok(Style::Llava),
             _ => Err(UnknownName {
                 what: "export style",
                 name: name.to_string(),
-                expected: "openai, sharegpt, trl",
+                expected: "openai, sharegpt, llava, trl",
             }),
         }
     }
@@ -141,7 +146,8 @@ pub fn export(
 ) -> Result<ExportReport, ExportError> {
     let valid = matches!(
         (format, style),
-        (Format::Sft, Style::OpenAi | Style::ShareGpt) | (Format::Dpo, Style::Trl | Style::OpenAi)
+        (Format::Sft, Style::OpenAi | Style::ShareGpt | Style::Llava)
+            | (Format::Dpo, Style::Trl | Style::OpenAi)
     );
     if !valid {
         return Err(ExportError::Style { format, style });
@@ -176,7 +182,7 @@ pub fn export(
             *skipped.entry(reason.to_string()).or_insert(0) += count;
         }
         let lines = match format {
-            Format::Sft => sft::records(&trial, style, &mut skipped),
+            Format::Sft => sft::records(&trial, style, run, &mut skipped),
             Format::Dpo => dpo::records(&trial, style, &mut skipped),
         };
         for line in lines {

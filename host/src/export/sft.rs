@@ -3,6 +3,8 @@
 //! history) and the planner's answer.
 
 use super::{ExportError, Style, Trial};
+use crate::experiment::run_dir::trial_name;
+use homie_plugin_api::ViewDirection;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -10,15 +12,52 @@ use std::path::{Path, PathBuf};
 /// Why a successful round is left out.
 pub(crate) const FAILED_TRIAL_END: &str = "an End that closed a failed trial";
 
-/// The samples of `trial` in `style` (OpenAI or ShareGPT), counting what is left out.
-pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize>) -> Vec<Value> {
+/// Why a successful round is left out of the `llava` style.
+pub(crate) const NO_VIEWS: &str = "the run rendered no views for the round ([images] views = true)";
+
+/// The four views of `round` of `trial`, relative to the run directory `run`, in
+/// [`ViewDirection::ALL`] order; `None` unless all four are there.
+fn views(run: &Path, trial: &Trial, round: u32) -> Option<Vec<String>> {
+    let folder = format!("images/{}", trial_name(&trial.task, trial.trial));
+    ViewDirection::ALL
+        .iter()
+        .map(|direction| {
+            let path = format!("{folder}/round-{round:02}-{}.png", direction.as_str());
+            run.join(&path).is_file().then_some(path)
+        })
+        .collect()
+}
+
+/// The samples of `trial` (of the run directory `run`) in `style` (OpenAI, ShareGPT or LLaVA),
+/// counting what is left out.
+pub fn records(
+    trial: &Trial,
+    style: Style,
+    run: &Path,
+    skipped: &mut BTreeMap<String, usize>,
+) -> Vec<Value> {
     let mut records = Vec::new();
+    let mut skip = |reason: &str| *skipped.entry(reason.to_string()).or_insert(0) += 1;
     for turn in trial.turns.iter().flatten().filter(|t| t.success) {
         if turn.end && !trial.success {
-            *skipped.entry(FAILED_TRIAL_END.to_string()).or_insert(0) += 1;
+            skip(FAILED_TRIAL_END);
             continue;
         }
         records.push(match style {
+            Style::Llava => {
+                let Some(images) = views(run, trial, turn.round) else {
+                    skip(NO_VIEWS);
+                    continue;
+                };
+                json!({
+                    "id": format!("{}-round-{:02}", trial_name(&trial.task, trial.trial), turn.round),
+                    "image": images,
+                    "conversations": [
+                        {"from": "human", "value": turn.prompt},
+                        {"from": "gpt", "value": turn.answer},
+                    ],
+                })
+            }
             Style::ShareGpt => json!({
                 "system": trial.system,
                 "conversations": [
@@ -90,7 +129,7 @@ mod tests {
             ],
         );
         let mut skipped = BTreeMap::new();
-        let openai = records(&t, Style::OpenAi, &mut skipped);
+        let openai = records(&t, Style::OpenAi, Path::new("/nonexistent"), &mut skipped);
         assert_eq!(openai.len(), 2);
         assert_eq!(
             openai[0],
@@ -100,7 +139,7 @@ mod tests {
                 {"role": "assistant", "content": "[Go to, fridge]"},
             ]})
         );
-        let sharegpt = records(&t, Style::ShareGpt, &mut skipped);
+        let sharegpt = records(&t, Style::ShareGpt, Path::new("/nonexistent"), &mut skipped);
         assert_eq!(sharegpt[1]["conversations"][1]["value"], "[End]");
         assert_eq!(sharegpt[1]["system"], "system");
         assert!(skipped.is_empty());
@@ -113,8 +152,44 @@ mod tests {
             vec![turn(1, "[Go to, fridge]", true), turn(2, "[End]", true)],
         );
         let mut skipped = BTreeMap::new();
-        assert_eq!(records(&t, Style::OpenAi, &mut skipped).len(), 1);
+        assert_eq!(
+            records(&t, Style::OpenAi, Path::new("/nonexistent"), &mut skipped).len(),
+            1
+        );
         assert_eq!(skipped[FAILED_TRIAL_END], 1);
+    }
+
+    #[test]
+    fn llava_samples_carry_the_four_views_and_rounds_without_them_are_counted() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let folder = dir.path().join("images/t1-1");
+        std::fs::create_dir_all(&folder).expect("mkdir");
+        for direction in ["front", "left", "back", "right"] {
+            std::fs::write(folder.join(format!("round-02-{direction}.png")), b"png").expect("png");
+        }
+        let t = trial(
+            true,
+            vec![turn(2, "[Go to, fridge]", true), turn(3, "[End]", true)],
+        );
+        let mut skipped = BTreeMap::new();
+        let samples = records(&t, Style::Llava, dir.path(), &mut skipped);
+        assert_eq!(
+            samples,
+            [json!({
+                "id": "t1-1-round-02",
+                "image": [
+                    "images/t1-1/round-02-front.png",
+                    "images/t1-1/round-02-left.png",
+                    "images/t1-1/round-02-back.png",
+                    "images/t1-1/round-02-right.png",
+                ],
+                "conversations": [
+                    {"from": "human", "value": "instruction 2"},
+                    {"from": "gpt", "value": "[Go to, fridge]"},
+                ],
+            })]
+        );
+        assert_eq!(skipped[NO_VIEWS], 1);
     }
 
     #[test]
