@@ -16,8 +16,11 @@
 //! HOMIE_FUZZ_CASES=1000000 cargo test --test all -- fuzz:: --test-threads 2
 //! ```
 //!
-//! (the test profile optimises dependencies, so this reuses the test build; on two cores the
-//! slowest target, scenes, takes about half an hour).
+//! (the test profile optimises dependencies, so this reuses the test build). On a 2-core machine
+//! the scenes target takes about 20 minutes for a million cases, the others a few; the
+//! hostile-command target runs a tenth of the count, each case building a physics world
+//! (`HOMIE_FUZZ_CASES=10000000 cargo test --test all -- fuzz::hostile_skill` for a million of
+//! those, about 45 minutes).
 
 use homie::source::{Source, SourceError};
 use homie_plugin_api::protocol::Framing;
