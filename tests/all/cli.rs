@@ -1,14 +1,8 @@
 //! The `homie` binary: exit statuses and error messages for bad input, and a small real run.
 
+use crate::homie;
 use std::path::Path;
 use std::process::Command;
-
-fn homie(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_homie"))
-        .args(args)
-        .output()
-        .expect("homie runs")
-}
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let path = dir.join(name);

@@ -1,16 +1,8 @@
 //! `homie compare` on real runs: the symbolic planner against the oracle on tasks it solves and
 //! tasks it does not, a run against itself, and runs of other trials.
 
+use crate::{homie, homie_ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// Runs `homie` with `args`.
-fn homie(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_homie"))
-        .args(args)
-        .output()
-        .expect("homie runs")
-}
 
 /// Runs `planner` on `only` (one trial each) into `dir/<name>`; returns the run directory.
 fn run(dir: &Path, name: &str, planner: &str, only: &[&str]) -> PathBuf {
@@ -25,29 +17,19 @@ fn run(dir: &Path, name: &str, planner: &str, only: &[&str]) -> PathBuf {
         dir.display().to_string()
     );
     std::fs::write(&config, text).expect("config");
-    let out = homie(&["run", &config.display().to_string(), "--quiet"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    homie_ok(&["run", &config.display().to_string(), "--quiet"]);
     dir.join(name)
 }
 
 /// `homie compare A B --json`: its first comparison.
 fn compare_json(a: &Path, b: &Path) -> serde_json::Value {
-    let out = homie(&[
+    let out = homie_ok(&[
         "compare",
         &a.display().to_string(),
         &b.display().to_string(),
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let all: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let all: serde_json::Value = serde_json::from_str(&out).expect("JSON");
     all[0]["comparison"].clone()
 }
 

@@ -1,16 +1,8 @@
 //! `homie export` on a scripted run with a known failure and re-plan: the SFT samples and the
 //! DPO pair are exactly those computed by hand from the run's journal.
 
+use crate::{homie, homie_ok};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-/// Runs `homie` with `args`.
-fn homie(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_homie"))
-        .args(args)
-        .output()
-        .expect("homie runs")
-}
 
 /// The answers: Open before going there (refused: too far), then Go to, Open and End.
 const SCRIPT: &str = "Analysis: The fridge is in the kitchen.\nSubtask: [Open, fridge]\nModel: open\n\
@@ -34,12 +26,7 @@ fn scripted_run(dir: &Path) -> PathBuf {
         dir.join("script.txt").display().to_string()
     );
     std::fs::write(&config, text).expect("config");
-    let out = homie(&["run", &config.display().to_string(), "--quiet"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    homie_ok(&["run", &config.display().to_string(), "--quiet"]);
     dir.join("scripted")
 }
 
@@ -79,16 +66,6 @@ fn journal(run: &Path) -> (String, Vec<(String, String, bool)>) {
     (system, rounds)
 }
 
-fn export(args: &[&str]) -> String {
-    let out = homie(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 #[test]
 fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -99,7 +76,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     let run_arg = run.display().to_string();
 
     let dpo = dir.path().join("out/dpo.jsonl");
-    let said = export(&[
+    let said = homie_ok(&[
         "export",
         "dpo",
         &run_arg,
@@ -120,7 +97,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     );
 
     let sft = dir.path().join("out/sft.jsonl");
-    export(&[
+    homie_ok(&[
         "export",
         "sft",
         &run_arg,
@@ -140,7 +117,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     assert_eq!(lines(&sft), expected);
 
     let share = dir.path().join("out/homie-sft.jsonl");
-    let said = export(&[
+    let said = homie_ok(&[
         "export",
         "sft",
         &run_arg,
@@ -159,7 +136,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
 
     // This run rendered no views: every LLaVA sample is left out, and said so.
     let llava = dir.path().join("out/llava.jsonl");
-    let said = export(&[
+    let said = homie_ok(&[
         "export",
         "sft",
         &run_arg,
@@ -176,7 +153,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
 
     // The same run exports the same bytes.
     let again = dir.path().join("out/dpo-again.jsonl");
-    export(&[
+    homie_ok(&[
         "export",
         "dpo",
         &run_arg,

@@ -36,3 +36,22 @@ mod transports;
 mod wasm;
 mod wasm_runtime;
 mod world;
+
+/// Runs the `homie` binary with `args`.
+fn homie(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_homie"))
+        .args(args)
+        .output()
+        .expect("homie runs")
+}
+
+/// Runs the `homie` binary with `args`, asserting that it succeeds; its standard output.
+fn homie_ok(args: &[&str]) -> String {
+    let out = homie(args);
+    assert!(
+        out.status.success(),
+        "homie {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}

@@ -1,11 +1,11 @@
 //! The skill benchmark end to end: reproducible bytes, a report derived from the journals, the
 //! built-in skills succeeding in EMMOE's setting, and the command line's refusals.
 
+use crate::homie;
 use homie::experiment::Experiment;
 use homie::skillbench::{BenchOptions, BenchReport, EpisodeJournal, Outcome, run_bench};
 use homie_plugin_api::ObservationMode;
 use std::path::Path;
-use std::process::Command;
 
 /// Episodes per action: enough for every action to run in several scenes, few enough to be quick.
 const EPISODES: u32 = 4;
@@ -83,13 +83,6 @@ fn the_benchmark_is_reproducible_and_its_report_comes_from_its_journals() {
         serde_json::from_slice(&std::fs::read(dir.path().join("a/skills.json")).expect("report"))
             .expect("json");
     assert_eq!(written, report);
-}
-
-fn homie(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_homie"))
-        .args(args)
-        .output()
-        .expect("homie runs")
 }
 
 #[test]

@@ -12,6 +12,11 @@ fn percent(value: Option<f64>) -> String {
     value.map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.2}", v * 100.0))
 }
 
+/// A ratio as a percentage with one decimal.
+fn one_decimal(value: f64) -> String {
+    format!("{:.1}", value * 100.0)
+}
+
 /// An estimate as a percentage with one decimal and its interval (`83.3 [78.7, 87.1]`), or
 /// [`UNDEFINED`].
 fn estimate(value: Option<Estimate>) -> String {
@@ -19,10 +24,10 @@ fn estimate(value: Option<Estimate>) -> String {
         || UNDEFINED.to_string(),
         |e| {
             format!(
-                "{:.1} [{:.1}, {:.1}]",
-                e.value * 100.0,
-                e.low * 100.0,
-                e.high * 100.0
+                "{} [{}, {}]",
+                one_decimal(e.value),
+                one_decimal(e.low),
+                one_decimal(e.high)
             )
         },
     )
@@ -130,10 +135,11 @@ fn render_pass_k(out: &mut String, report: &MetricsReport) {
         .pass_k
         .iter()
         .map(|p| {
-            let value = p
-                .value
-                .map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.1}", v * 100.0));
-            format!("k={} {value}", p.k)
+            format!(
+                "k={} {}",
+                p.k,
+                p.value.map_or_else(|| UNDEFINED.to_string(), one_decimal)
+            )
         })
         .collect();
     let _ = writeln!(out, "pass^k %: {}", values.join(", "));

@@ -12,8 +12,7 @@ mod turns;
 mod writer;
 
 use crate::experiment::merge::MergeError;
-use crate::experiment::run_dir::RunDirectory;
-use crate::journal;
+use crate::experiment::records::{journal_lines, journal_paths};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -152,28 +151,12 @@ pub fn export(
     if !valid {
         return Err(ExportError::Style { format, style });
     }
-    let directory = RunDirectory::at(run);
-    let names = directory.journal_names().map_err(MergeError::from)?;
-    if names.is_empty() {
-        return Err(MergeError::Unreadable {
-            path: directory.journals(),
-            message: "no committed journals (is this a run directory?)".to_string(),
-        }
-        .into());
-    }
+    let paths = journal_paths(run)?;
     let mut file = writer::Whole::create(out)?;
     let mut skipped = BTreeMap::new();
     let mut records = 0;
-    for name in &names {
-        let path = directory.journals().join(name);
-        let text = std::fs::read_to_string(&path).map_err(|e| MergeError::Unreadable {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
-        let lines = journal::from_text(&text).map_err(|e| MergeError::Unreadable {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
+    for path in &paths {
+        let lines = journal_lines(path)?;
         let trial = Trial::of(&lines).map_err(|message| MergeError::Unreadable {
             path: path.clone(),
             message,
@@ -198,7 +181,7 @@ pub fn export(
     Ok(ExportReport {
         out: out.to_path_buf(),
         records,
-        trials: names.len(),
+        trials: paths.len(),
         skipped,
         also,
     })
