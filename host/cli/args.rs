@@ -159,6 +159,18 @@ pub(crate) enum Command {
         #[arg(long)]
         style: Option<String>,
     },
+    /// Write one self-contained HTML report of one or more run directories, from their
+    /// committed journals: configuration and manifest, the metric tables with their intervals,
+    /// charts, error tables, a sortable and filterable task table whose outcomes open each
+    /// trial's journal, and with several runs the comparison of each with the first.
+    Report {
+        /// Run directories (at most 26), shown side by side; the first is the baseline.
+        #[arg(required = true, num_args = 1..)]
+        runs: Vec<PathBuf>,
+        /// The HTML file to write (default: report.html in the first run directory).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Show a run directory's progress: trials committed, missing and aborted per task, the
     /// shards found with their progress, and the run's fingerprint.
     Status {

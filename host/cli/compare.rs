@@ -4,7 +4,8 @@
 
 use crate::error::CliError;
 use homie::experiment::records::committed_records;
-use homie_metrics::{Comparison, Estimate, compare};
+use homie_metrics::table::{difference, percent_one_decimal as percent};
+use homie_metrics::{Comparison, compare};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
@@ -49,26 +50,6 @@ pub(crate) fn compare_runs(runs: &[PathBuf], json: bool) -> Result<String, CliEr
         return Ok(text + "\n");
     }
     Ok(compared.iter().map(render).collect::<Vec<_>>().join("\n"))
-}
-
-/// A percentage with one decimal, or `—`.
-fn percent(value: Option<f64>) -> String {
-    value.map_or_else(|| "—".to_string(), |v| format!("{:.1}", v * 100.0))
-}
-
-/// A difference in percentage points with its interval, or `—`.
-fn difference(value: Option<Estimate>) -> String {
-    value.map_or_else(
-        || "—".to_string(),
-        |d| {
-            format!(
-                "{:+.1} [{:+.1}, {:+.1}]",
-                d.value * 100.0,
-                d.low * 100.0,
-                d.high * 100.0
-            )
-        },
-    )
 }
 
 /// The text of one comparison.

@@ -20,7 +20,7 @@ pub(crate) fn export_run(
         None => format.default_style(),
     };
     let report = export(run, format, style, out).map_err(|e| match e {
-        ExportError::Write { .. } => CliError::Run(e.to_string()),
+        ExportError::Write(_) => CliError::Run(e.to_string()),
         _ => input(&e),
     })?;
     let mut text = format!(

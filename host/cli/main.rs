@@ -12,6 +12,7 @@ mod experiment;
 mod export;
 mod plugins;
 mod progress;
+mod report;
 mod shards;
 mod skills;
 
@@ -96,6 +97,7 @@ fn dispatch(cli: Cli) -> Result<String, CliError> {
             out,
             style,
         } => export::export_run(&format, &run, &out, style.as_deref()),
+        Command::Report { runs, out } => report::report_runs(&runs, out.as_deref()),
         Command::Emmoe { command } => emmoe::emmoe(command),
         Command::Play { task, config, out } => experiment::play(task, &config, out),
         Command::Bench {

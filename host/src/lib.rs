@@ -13,6 +13,7 @@ pub mod observe;
 pub mod pipeline;
 pub mod plugins;
 pub mod render;
+pub mod report;
 pub mod safe_name;
 pub mod scene;
 pub mod skillbench;

@@ -1,25 +1,8 @@
 //! `homie compare` on real runs: the symbolic planner against the oracle on tasks it solves and
 //! tasks it does not, a run against itself, and runs of other trials.
 
-use crate::{homie, homie_ok};
-use std::path::{Path, PathBuf};
-
-/// Runs `planner` on `only` (one trial each) into `dir/<name>`; returns the run directory.
-fn run(dir: &Path, name: &str, planner: &str, only: &[&str]) -> PathBuf {
-    let config = dir.join(format!("{name}.toml"));
-    let text = format!(
-        "[experiment]\nname = {name:?}\ntasks = [{:?}]\nonly = {only:?}\ntrials = 1\nseed = 7\nworkers = 1\n\
-         output = {:?}\n\n[planner]\nname = {planner:?}\n\n[images]\ntop_down = false\n",
-        homie_tests::root()
-            .join("scenes/tasks")
-            .display()
-            .to_string(),
-        dir.display().to_string()
-    );
-    std::fs::write(&config, text).expect("config");
-    homie_ok(&["run", &config.display().to_string(), "--quiet"]);
-    dir.join(name)
-}
+use crate::{homie, homie_ok, small_run};
+use std::path::Path;
 
 /// `homie compare A B --json`: its first comparison.
 fn compare_json(a: &Path, b: &Path) -> serde_json::Value {
@@ -38,8 +21,8 @@ fn compare_names_the_flipped_tasks_the_sr_difference_and_mcnemars_p() {
     let dir = tempfile::tempdir().expect("tempdir");
     // The symbolic planner solves t001 and t008 but not t005 and t011 (seed 7).
     let only = ["t001", "t005", "t008", "t011"];
-    let oracle = run(dir.path(), "oracle", "oracle", &only);
-    let symbolic = run(dir.path(), "symbolic", "symbolic", &only);
+    let oracle = small_run(dir.path(), "oracle", "oracle", &only, false);
+    let symbolic = small_run(dir.path(), "symbolic", "symbolic", &only, false);
 
     let c = compare_json(&oracle, &symbolic);
     assert_eq!(
@@ -99,8 +82,8 @@ fn compare_names_the_flipped_tasks_the_sr_difference_and_mcnemars_p() {
 #[test]
 fn compare_refuses_runs_of_other_trials_naming_the_mismatch() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let two = run(dir.path(), "two", "oracle", &["t001", "t008"]);
-    let one = run(dir.path(), "one", "oracle", &["t008"]);
+    let two = small_run(dir.path(), "two", "oracle", &["t001", "t008"], false);
+    let one = small_run(dir.path(), "one", "oracle", &["t008"], false);
     let out = homie(&[
         "compare",
         &two.display().to_string(),

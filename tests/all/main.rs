@@ -25,6 +25,7 @@ mod plugin_text;
 mod process;
 mod process_pick;
 mod replay;
+mod report;
 mod resume;
 mod scenarios;
 mod shards;
@@ -54,4 +55,28 @@ fn homie_ok(args: &[&str]) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs `planner` on the bundled tasks `only` (one trial each, seed 7, one worker) into
+/// `dir/<name>`, drawing top-down pictures when `pictures`; returns the run directory.
+fn small_run(
+    dir: &std::path::Path,
+    name: &str,
+    planner: &str,
+    only: &[&str],
+    pictures: bool,
+) -> std::path::PathBuf {
+    let config = dir.join(format!("{name}.toml"));
+    let text = format!(
+        "[experiment]\nname = {name:?}\ntasks = [{:?}]\nonly = {only:?}\ntrials = 1\nseed = 7\nworkers = 1\n\
+         output = {:?}\n\n[planner]\nname = {planner:?}\n\n[images]\ntop_down = {pictures}\n",
+        homie_tests::root()
+            .join("scenes/tasks")
+            .display()
+            .to_string(),
+        dir.display().to_string()
+    );
+    std::fs::write(&config, text).expect("config");
+    homie_ok(&["run", &config.display().to_string(), "--quiet"]);
+    dir.join(name)
 }

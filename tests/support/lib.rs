@@ -3,6 +3,7 @@
 //! driven by a scripted planner.
 
 pub mod artifacts;
+pub mod browser;
 pub mod guests;
 pub mod llm_server;
 

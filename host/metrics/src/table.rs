@@ -5,21 +5,26 @@ use homie_plugin_api::Action;
 use std::fmt::Write;
 
 /// Shown for an undefined value.
-const UNDEFINED: &str = "—";
+pub const UNDEFINED: &str = "—";
 
 /// A ratio as a percentage with two decimals, or [`UNDEFINED`].
-fn percent(value: Option<f64>) -> String {
+pub fn percent(value: Option<f64>) -> String {
     value.map_or_else(|| UNDEFINED.to_string(), |v| format!("{:.2}", v * 100.0))
 }
 
 /// A ratio as a percentage with one decimal.
-fn one_decimal(value: f64) -> String {
+pub fn one_decimal(value: f64) -> String {
     format!("{:.1}", value * 100.0)
+}
+
+/// A ratio as a percentage with one decimal, or [`UNDEFINED`].
+pub fn percent_one_decimal(value: Option<f64>) -> String {
+    value.map_or_else(|| UNDEFINED.to_string(), one_decimal)
 }
 
 /// An estimate as a percentage with one decimal and its interval (`83.3 [78.7, 87.1]`), or
 /// [`UNDEFINED`].
-fn estimate(value: Option<Estimate>) -> String {
+pub fn estimate(value: Option<Estimate>) -> String {
     value.map_or_else(
         || UNDEFINED.to_string(),
         |e| {
@@ -31,6 +36,31 @@ fn estimate(value: Option<Estimate>) -> String {
             )
         },
     )
+}
+
+/// A difference of two ratios in signed percentage points with its interval
+/// (`-17.0 [-24.3, -10.0]`), or [`UNDEFINED`].
+pub fn difference(value: Option<Estimate>) -> String {
+    value.map_or_else(
+        || UNDEFINED.to_string(),
+        |d| {
+            format!(
+                "{:+.1} [{:+.1}, {:+.1}]",
+                d.value * 100.0,
+                d.low * 100.0,
+                d.high * 100.0
+            )
+        },
+    )
+}
+
+/// pass^k for every k as `k=1 83.3` (percent, one decimal).
+pub fn pass_k_cells(report: &MetricsReport) -> Vec<String> {
+    report
+        .pass_k
+        .iter()
+        .map(|p| format!("k={} {}", p.k, percent_one_decimal(p.value)))
+        .collect()
 }
 
 /// Renders `report` as three plain-text tables: the headline metrics (overall, per split, per
@@ -90,7 +120,9 @@ fn write_columns(out: &mut String, rows: &[Vec<String>]) {
     }
 }
 
-fn render_summaries(out: &mut String, report: &MetricsReport) {
+/// The summary groups of `report` with their labels, in the table's order: `overall`, then
+/// `split <name>` for each split, then `attribute <name>` for each attribute.
+pub fn summary_groups(report: &MetricsReport) -> Vec<(String, &Summary)> {
     let mut groups: Vec<(String, &Summary)> = vec![("overall".to_string(), &report.overall)];
     groups.extend(
         report
@@ -104,6 +136,11 @@ fn render_summaries(out: &mut String, report: &MetricsReport) {
             .iter()
             .map(|(name, s)| (format!("attribute {name}"), s)),
     );
+    groups
+}
+
+fn render_summaries(out: &mut String, report: &MetricsReport) {
+    let groups = summary_groups(report);
     let header = [
         "group", "trials", "SR %", "PLWSR %", "TP %", "SRR %", "SER %",
     ];
@@ -131,17 +168,7 @@ fn render_pass_k(out: &mut String, report: &MetricsReport) {
     if report.pass_k.is_empty() {
         return;
     }
-    let values: Vec<String> = report
-        .pass_k
-        .iter()
-        .map(|p| {
-            format!(
-                "k={} {}",
-                p.k,
-                p.value.map_or_else(|| UNDEFINED.to_string(), one_decimal)
-            )
-        })
-        .collect();
+    let values = pass_k_cells(report);
     let _ = writeln!(out, "pass^k %: {}", values.join(", "));
 }
 
@@ -162,6 +189,45 @@ fn render_skills(out: &mut String, report: &MetricsReport) {
     write_columns(out, &rows);
 }
 
+/// The error table of `report`: for each of EMMOE's buckets, then `total`, the code, the count
+/// and the rate per step in successful trials, and the same in failed trials.
+pub fn error_rows(report: &MetricsReport) -> Vec<[String; 5]> {
+    let (s, f) = (&report.errors.successful, &report.errors.failed);
+    let count = |g: &ErrorGroup, code: ErrorCode| g.by_bucket.get(&code).copied().unwrap_or(0);
+    let rate = |g: &ErrorGroup, code: ErrorCode| {
+        percent(g.by_bucket_per_step.get(&code).copied().flatten())
+    };
+    let mut rows: Vec<[String; 5]> = ErrorCode::BUCKETS
+        .iter()
+        .map(|&code| {
+            [
+                code.as_str().to_string(),
+                count(s, code).to_string(),
+                rate(s, code),
+                count(f, code).to_string(),
+                rate(f, code),
+            ]
+        })
+        .collect();
+    rows.push([
+        "total".to_string(),
+        s.total.to_string(),
+        percent(s.per_step),
+        f.total.to_string(),
+        percent(f.per_step),
+    ]);
+    rows
+}
+
+/// The time-outs (E, counted in E2) in successful and in failed trials.
+pub fn timeouts(report: &MetricsReport) -> (usize, usize) {
+    let count = |g: &ErrorGroup| g.by_code.get(&ErrorCode::E).copied().unwrap_or(0);
+    (
+        count(&report.errors.successful),
+        count(&report.errors.failed),
+    )
+}
+
 fn render_errors(out: &mut String, report: &MetricsReport) {
     let (s, f) = (&report.errors.successful, &report.errors.failed);
     let _ = writeln!(
@@ -169,38 +235,18 @@ fn render_errors(out: &mut String, report: &MetricsReport) {
         "{:<6} {:>10} {:>10} {:>10} {:>10}",
         "error", "successful", "per step %", "failed", "per step %"
     );
-    let count = |g: &ErrorGroup, code: ErrorCode| g.by_bucket.get(&code).copied().unwrap_or(0);
-    let rate = |g: &ErrorGroup, code: ErrorCode| {
-        percent(g.by_bucket_per_step.get(&code).copied().flatten())
-    };
-    for code in ErrorCode::BUCKETS {
+    for [code, s_count, s_rate, f_count, f_rate] in error_rows(report) {
         let _ = writeln!(
             out,
-            "{:<6} {:>10} {:>10} {:>10} {:>10}",
-            code.as_str(),
-            count(s, code),
-            rate(s, code),
-            count(f, code),
-            rate(f, code)
+            "{code:<6} {s_count:>10} {s_rate:>10} {f_count:>10} {f_rate:>10}"
         );
     }
-    let _ = writeln!(
-        out,
-        "{:<6} {:>10} {:>10} {:>10} {:>10}",
-        "total",
-        s.total,
-        percent(s.per_step),
-        f.total,
-        percent(f.per_step)
-    );
     let steps = format!("{:<6} {:>10} {:>10} {:>10}", "steps", s.steps, "", f.steps);
     let _ = writeln!(out, "{}", steps.trim_end());
-    let timeouts = |g: &ErrorGroup| g.by_code.get(&ErrorCode::E).copied().unwrap_or(0);
+    let (in_successful, in_failed) = timeouts(report);
     let _ = writeln!(
         out,
-        "E2 includes E (time-outs): {} in successful trials, {} in failed trials",
-        timeouts(s),
-        timeouts(f)
+        "E2 includes E (time-outs): {in_successful} in successful trials, {in_failed} in failed trials"
     );
 }
 

@@ -9,7 +9,7 @@
 pub mod dpo;
 pub mod sft;
 mod turns;
-mod writer;
+pub(crate) mod writer;
 
 use crate::experiment::merge::MergeError;
 use crate::experiment::records::{journal_lines, journal_paths};
@@ -112,13 +112,8 @@ pub enum ExportError {
         style: Style,
     },
     /// The output could not be written.
-    #[error("{}: {message}", path.display())]
-    Write {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
+    #[error(transparent)]
+    Write(#[from] writer::WriteError),
 }
 
 /// What an export wrote and what it left out.

@@ -2,6 +2,7 @@
 //! (the system prompt and the round instruction, which holds every earlier subtask in its
 //! history) and the planner's answer.
 
+use super::writer::WriteError;
 use super::{ExportError, Style, Trial};
 use crate::experiment::run_dir::trial_name;
 use homie_plugin_api::ViewDirection;
@@ -81,9 +82,11 @@ pub fn records(
 /// named after the file's stem, as LLaMA-Factory reads it; returns that file.
 pub fn write_dataset_info(out: &Path) -> Result<PathBuf, ExportError> {
     let path = out.with_file_name("dataset_info.json");
-    let failed = |message: String| ExportError::Write {
-        path: path.clone(),
-        message,
+    let failed = |message: String| {
+        ExportError::Write(WriteError {
+            path: path.clone(),
+            message,
+        })
     };
     let mut info: serde_json::Map<String, Value> = match std::fs::read_to_string(&path) {
         Ok(text) => serde_json::from_str(&text)

@@ -1,10 +1,19 @@
-//! An export's output file, written whole: JSON lines go to a temporary file beside it, which
-//! is flushed and renamed into place only when every line is written.
+//! An output file (an export, a report) written whole: its bytes go to a temporary file beside
+//! it, which is flushed and renamed into place only when everything is written.
 
-use super::ExportError;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {message}", path.display())]
+pub struct WriteError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
 
 /// The output being written.
 pub(crate) struct Whole {
@@ -13,8 +22,8 @@ pub(crate) struct Whole {
     file: BufWriter<File>,
 }
 
-fn failed(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
-    move |e| ExportError::Write {
+fn failed(path: &Path) -> impl Fn(std::io::Error) -> WriteError + '_ {
+    move |e| WriteError {
         path: path.to_path_buf(),
         message: e.to_string(),
     }
@@ -22,7 +31,7 @@ fn failed(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
 
 impl Whole {
     /// Starts writing `path` (its folder is created when missing).
-    pub(crate) fn create(path: &Path) -> Result<Whole, ExportError> {
+    pub(crate) fn create(path: &Path) -> Result<Whole, WriteError> {
         if let Some(folder) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(folder).map_err(failed(folder))?;
         }
@@ -38,16 +47,21 @@ impl Whole {
     }
 
     /// Writes one value as a JSON line.
-    pub(crate) fn line(&mut self, value: &serde_json::Value) -> Result<(), ExportError> {
-        serde_json::to_writer(&mut self.file, value).map_err(|e| ExportError::Write {
+    pub(crate) fn line(&mut self, value: &impl serde::Serialize) -> Result<(), WriteError> {
+        serde_json::to_writer(&mut self.file, value).map_err(|e| WriteError {
             path: self.temporary.clone(),
             message: e.to_string(),
         })?;
         self.file.write_all(b"\n").map_err(failed(&self.temporary))
     }
 
-    /// Flushes the lines and renames the file into place.
-    pub(crate) fn finish(self) -> Result<(), ExportError> {
+    /// Writes `bytes` as they are.
+    pub(crate) fn bytes(&mut self, bytes: &[u8]) -> Result<(), WriteError> {
+        self.file.write_all(bytes).map_err(failed(&self.temporary))
+    }
+
+    /// Flushes what was written and renames the file into place.
+    pub(crate) fn finish(self) -> Result<(), WriteError> {
         let file = self
             .file
             .into_inner()
