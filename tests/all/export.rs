@@ -2,6 +2,7 @@
 //! DPO pair are exactly those computed by hand from the run's journal.
 
 use crate::{homie, homie_ok};
+use homie_tests::schema::validate;
 use std::path::{Path, PathBuf};
 
 /// The answers: Open before going there (refused: too far), then Go to, Open and End.
@@ -10,20 +11,21 @@ const SCRIPT: &str = "Analysis: The fridge is in the kitchen.\nSubtask: [Open, f
 ---\nAnalysis: Now open it.\nSubtask: [Open, fridge]\nModel: open\n\
 ---\nAnalysis: Done.\nSubtask: [End]\nModel: navigate\n";
 
-/// The scripted run of t008 ("Open the fridge"); returns its directory.
-fn scripted_run(dir: &Path) -> PathBuf {
+/// The scripted run of t008 ("Open the fridge"), rendering each round's four views when
+/// `views`; returns its directory.
+fn scripted_run(dir: &Path, views: bool) -> PathBuf {
     std::fs::write(dir.join("script.txt"), SCRIPT).expect("script");
     let config = dir.join("scripted.toml");
     let text = format!(
         "[experiment]\nname = \"scripted\"\ntasks = [{:?}]\nonly = [\"t008\"]\ntrials = 1\n\
          output = {:?}\n\n[planner]\nname = \"scripted\"\n[planner.options]\nscript = {:?}\n\n\
-         [images]\ntop_down = false\n",
+         [images]\ntop_down = false\nviews = {views}\n",
         homie_tests::root()
             .join("scenes/tasks")
             .display()
             .to_string(),
         dir.display().to_string(),
-        dir.join("script.txt").display().to_string()
+        dir.join("script.txt").display().to_string(),
     );
     std::fs::write(&config, text).expect("config");
     homie_ok(&["run", &config.display().to_string(), "--quiet"]);
@@ -69,7 +71,7 @@ fn journal(run: &Path) -> (String, Vec<(String, String, bool)>) {
 #[test]
 fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let run = scripted_run(dir.path());
+    let run = scripted_run(dir.path(), false);
     let (system, rounds) = journal(&run);
     let success: Vec<bool> = rounds.iter().map(|r| r.2).collect();
     assert_eq!(success, [false, true, true, true], "the script's rounds");
@@ -181,4 +183,86 @@ fn export_refuses_a_style_of_another_format_and_a_directory_without_journals() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("unknown export format"));
     assert!(!Path::new(&out).exists(), "a refused export writes nothing");
+}
+
+/// The committed schema `docs/schemas/<name>`.
+fn committed_schema(name: &str) -> std::path::PathBuf {
+    homie_tests::root().join("docs/schemas").join(name)
+}
+
+#[test]
+fn the_committed_schemas_are_those_of_the_record_types() {
+    for (name, schema) in homie::export::records::schemas() {
+        let path = committed_schema(name);
+        let text = homie::export::records::schema_text(&schema);
+        if std::env::var_os("HOMIE_BLESS").is_some() {
+            std::fs::create_dir_all(path.parent().expect("folder")).expect("docs/schemas");
+            std::fs::write(&path, &text).expect("write the schema");
+        }
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            committed == text,
+            "{} is stale: regenerate it with `HOMIE_BLESS=1 cargo test --test all export::the_committed` and commit it",
+            path.display()
+        );
+    }
+}
+
+#[test]
+fn every_export_matches_its_committed_schema() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = scripted_run(dir.path(), true).display().to_string();
+    let exports = [
+        ("sft", "openai", "sft-openai.schema.json"),
+        ("sft", "sharegpt", "sft-sharegpt.schema.json"),
+        ("sft", "llava", "sft-llava.schema.json"),
+        ("dpo", "trl", "dpo-trl.schema.json"),
+        ("dpo", "openai", "dpo-openai.schema.json"),
+    ];
+    for (format, style, schema) in exports {
+        let schema: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(committed_schema(schema)).expect("schema"),
+        )
+        .expect("a JSON schema");
+        let out = dir.path().join(format!("{format}-{style}.jsonl"));
+        let out_arg = out.display().to_string();
+        homie_ok(&["export", format, &run, "--out", &out_arg, "--style", style]);
+        let records = lines(&out);
+        assert!(!records.is_empty(), "{format} {style}: no records");
+        for record in &records {
+            if let Err(e) = validate(&schema, record) {
+                panic!("{format} {style}: {e}\n{record}");
+            }
+        }
+        // The schema is strict: an extra field, a missing one or a wrong name is refused.
+        let mut extra = records[0].clone();
+        extra["extra"] = serde_json::json!(1);
+        assert!(
+            validate(&schema, &extra).is_err(),
+            "{format} {style}: extra field"
+        );
+        let mut missing = records[0].clone();
+        let first = missing.as_object().and_then(|o| o.keys().next().cloned());
+        missing
+            .as_object_mut()
+            .expect("object")
+            .remove(&first.expect("a field"));
+        assert!(
+            validate(&schema, &missing).is_err(),
+            "{format} {style}: missing field"
+        );
+    }
+    let chat: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(committed_schema("sft-openai.schema.json")).expect("schema"),
+    )
+    .expect("schema");
+    let wrong_role = serde_json::json!({"messages": [
+        {"content": "s", "role": "system"},
+        {"content": "u", "role": "human"},
+        {"content": "a", "role": "assistant"},
+    ]});
+    assert!(
+        validate(&chat, &wrong_role).is_err(),
+        "`human` is not a role"
+    );
 }

@@ -6,6 +6,7 @@ pub mod artifacts;
 pub mod browser;
 pub mod guests;
 pub mod llm_server;
+pub mod schema;
 
 use homie::journal::{JournalLine, RoundRecord};
 use homie::plugins::SkillSet;

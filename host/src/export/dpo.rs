@@ -2,8 +2,8 @@
 //! of round i + 1 of the same trial succeeded, prompt = instruction i, rejected = answer i,
 //! chosen = answer i + 1.
 
+use super::records::{ChatPair, Message, Record, Role, TextPair};
 use super::{Style, Trial};
-use serde_json::{Value, json};
 use std::collections::BTreeMap;
 
 /// Why a failed-then-succeeded pair of rounds is left out.
@@ -13,7 +13,7 @@ pub(crate) const SAME_ANSWER: &str = "the re-plan repeated the failed answer";
 /// text; the prompt is instruction i alone, as EMMOE built them) or its conversational form
 /// (`openai`: the system prompt and instruction i as messages, each answer an assistant
 /// message); counts what is left out.
-pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize>) -> Vec<Value> {
+pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize>) -> Vec<Record> {
     let mut records = Vec::new();
     for pair in trial.turns.windows(2) {
         let [Some(failed), Some(replan)] = pair else {
@@ -27,18 +27,18 @@ pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize
             continue;
         }
         records.push(match style {
-            Style::OpenAi => json!({
-                "prompt": [
-                    {"role": "system", "content": trial.system},
-                    {"role": "user", "content": failed.prompt},
+            Style::OpenAi => Record::ChatPair(ChatPair {
+                chosen: vec![Message::new(Role::Assistant, &replan.answer)],
+                prompt: vec![
+                    Message::new(Role::System, &trial.system),
+                    Message::new(Role::User, &failed.prompt),
                 ],
-                "chosen": [{"role": "assistant", "content": replan.answer}],
-                "rejected": [{"role": "assistant", "content": failed.answer}],
+                rejected: vec![Message::new(Role::Assistant, &failed.answer)],
             }),
-            _ => json!({
-                "prompt": failed.prompt,
-                "chosen": replan.answer,
-                "rejected": failed.answer,
+            _ => Record::TextPair(TextPair {
+                chosen: replan.answer.clone(),
+                prompt: failed.prompt.clone(),
+                rejected: failed.answer.clone(),
             }),
         });
     }
@@ -48,7 +48,9 @@ pub fn records(trial: &Trial, style: Style, skipped: &mut BTreeMap<String, usize
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::records::as_values;
     use crate::export::turns::tests::{trial, turn};
+    use serde_json::json;
 
     #[test]
     fn a_failed_round_and_its_successful_replan_make_a_pair() {
@@ -65,7 +67,7 @@ mod tests {
             ],
         );
         let mut skipped = BTreeMap::new();
-        let pairs = records(&t, Style::Trl, &mut skipped);
+        let pairs = as_values(&records(&t, Style::Trl, &mut skipped));
         assert_eq!(
             pairs,
             [json!({
@@ -76,7 +78,7 @@ mod tests {
         );
         // Rounds 3 and 4 answered alike; round 5's re-plan has no usable answer.
         assert_eq!(skipped[SAME_ANSWER], 1);
-        let conversational = records(&t, Style::OpenAi, &mut BTreeMap::new());
+        let conversational = as_values(&records(&t, Style::OpenAi, &mut BTreeMap::new()));
         assert_eq!(conversational[0]["prompt"][0]["role"], "system");
         assert_eq!(conversational[0]["prompt"][1]["content"], "instruction 1");
         assert_eq!(conversational[0]["chosen"][0]["content"], "[Go to, fridge]");

@@ -7,6 +7,7 @@
 //! reason, so nothing is dropped silently.
 
 pub mod dpo;
+pub mod records;
 pub mod sft;
 mod turns;
 pub(crate) mod writer;

@@ -2,6 +2,9 @@
 //! (the system prompt and the round instruction, which holds every earlier subtask in its
 //! history) and the planner's answer.
 
+use super::records::{
+    ChatSample, LlavaSample, Message, Record, Role, ShareGptSample, Speaker, Turn,
+};
 use super::writer::WriteError;
 use super::{ExportError, Style, Trial};
 use crate::experiment::run_dir::trial_name;
@@ -29,6 +32,14 @@ fn views(run: &Path, trial: &Trial, round: u32) -> Option<Vec<String>> {
         .collect()
 }
 
+/// The instruction as the human's turn, the answer as gpt's.
+fn conversation(prompt: &str, answer: &str) -> Vec<Turn> {
+    vec![
+        Turn::new(Speaker::Human, prompt),
+        Turn::new(Speaker::Gpt, answer),
+    ]
+}
+
 /// The samples of `trial` (of the run directory `run`) in `style` (OpenAI, ShareGPT or LLaVA),
 /// counting what is left out.
 pub fn records(
@@ -36,7 +47,7 @@ pub fn records(
     style: Style,
     run: &Path,
     skipped: &mut BTreeMap<String, usize>,
-) -> Vec<Value> {
+) -> Vec<Record> {
     let mut records = Vec::new();
     let mut skip = |reason: &str| *skipped.entry(reason.to_string()).or_insert(0) += 1;
     for turn in trial.turns.iter().flatten().filter(|t| t.success) {
@@ -50,27 +61,25 @@ pub fn records(
                     skip(NO_VIEWS);
                     continue;
                 };
-                json!({
-                    "id": format!("{}-round-{:02}", trial_name(&trial.task, trial.trial), turn.round),
-                    "image": images,
-                    "conversations": [
-                        {"from": "human", "value": turn.prompt},
-                        {"from": "gpt", "value": turn.answer},
-                    ],
+                Record::Llava(LlavaSample {
+                    conversations: conversation(&turn.prompt, &turn.answer),
+                    id: format!(
+                        "{}-round-{:02}",
+                        trial_name(&trial.task, trial.trial),
+                        turn.round
+                    ),
+                    image: images,
                 })
             }
-            Style::ShareGpt => json!({
-                "system": trial.system,
-                "conversations": [
-                    {"from": "human", "value": turn.prompt},
-                    {"from": "gpt", "value": turn.answer},
-                ],
+            Style::ShareGpt => Record::ShareGpt(ShareGptSample {
+                conversations: conversation(&turn.prompt, &turn.answer),
+                system: trial.system.clone(),
             }),
-            _ => json!({
-                "messages": [
-                    {"role": "system", "content": trial.system},
-                    {"role": "user", "content": turn.prompt},
-                    {"role": "assistant", "content": turn.answer},
+            _ => Record::Chat(ChatSample {
+                messages: vec![
+                    Message::new(Role::System, &trial.system),
+                    Message::new(Role::User, &turn.prompt),
+                    Message::new(Role::Assistant, &turn.answer),
                 ],
             }),
         });
@@ -118,6 +127,7 @@ pub fn write_dataset_info(out: &Path) -> Result<PathBuf, ExportError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::export::records::as_values;
     use crate::export::turns::tests::{trial, turn};
 
     #[test]
@@ -132,7 +142,12 @@ mod tests {
             ],
         );
         let mut skipped = BTreeMap::new();
-        let openai = records(&t, Style::OpenAi, Path::new("/nonexistent"), &mut skipped);
+        let openai = as_values(&records(
+            &t,
+            Style::OpenAi,
+            Path::new("/nonexistent"),
+            &mut skipped,
+        ));
         assert_eq!(openai.len(), 2);
         assert_eq!(
             openai[0],
@@ -142,7 +157,12 @@ mod tests {
                 {"role": "assistant", "content": "[Go to, fridge]"},
             ]})
         );
-        let sharegpt = records(&t, Style::ShareGpt, Path::new("/nonexistent"), &mut skipped);
+        let sharegpt = as_values(&records(
+            &t,
+            Style::ShareGpt,
+            Path::new("/nonexistent"),
+            &mut skipped,
+        ));
         assert_eq!(sharegpt[1]["conversations"][1]["value"], "[End]");
         assert_eq!(sharegpt[1]["system"], "system");
         assert!(skipped.is_empty());
@@ -175,7 +195,7 @@ mod tests {
             vec![turn(2, "[Go to, fridge]", true), turn(3, "[End]", true)],
         );
         let mut skipped = BTreeMap::new();
-        let samples = records(&t, Style::Llava, dir.path(), &mut skipped);
+        let samples = as_values(&records(&t, Style::Llava, dir.path(), &mut skipped));
         assert_eq!(
             samples,
             [json!({
