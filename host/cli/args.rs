@@ -145,17 +145,19 @@ pub(crate) enum Command {
     /// subtask (styles `openai`, the default; `sharegpt` for LLaMA-Factory, with its
     /// dataset_info.json entry; `llava`, EMMOE's sample with the round's four views);
     /// `dpo`, one pair per failed round whose re-plan succeeded
-    /// (styles `trl`, the default, and `openai`, TRL's conversational form). Says how many
-    /// rounds it left out and why.
+    /// (styles `trl`, the default, and `openai`, TRL's conversational form); `emmoe`, the
+    /// original benchmark's layout (exp/, data/, name_dict.txt) for `homie emmoe score` and
+    /// the authors' notebooks. Says how many rounds it left out and why.
     Export {
-        /// `sft` or `dpo`.
+        /// `sft`, `dpo` or `emmoe`.
         format: String,
         /// The run directory.
         run: PathBuf,
-        /// The JSON-lines file to write.
+        /// The JSON-lines file to write (`emmoe`: the folder, new or empty).
         #[arg(long)]
         out: PathBuf,
-        /// The layout: `openai`, `sharegpt`, `llava` (sft) or `trl`, `openai` (dpo).
+        /// The layout: `openai`, `sharegpt`, `llava` (sft); `trl`, `openai` (dpo); `original`
+        /// (emmoe).
         #[arg(long)]
         style: Option<String>,
     },

@@ -183,6 +183,18 @@ fn export_refuses_a_style_of_another_format_and_a_directory_without_journals() {
     assert_eq!(refused.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&refused.stderr).contains("unknown export format"));
     assert!(!Path::new(&out).exists(), "a refused export writes nothing");
+    let run = scripted_run(dir.path(), false);
+    let among = run.join("journals/x.jsonl");
+    let refused = homie(&[
+        "export",
+        "sft",
+        &run.display().to_string(),
+        "--out",
+        &among.display().to_string(),
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("journals/ folder"));
+    assert!(!among.exists() && !run.join("journals/x.jsonl.partial").exists());
 }
 
 /// The committed schema `docs/schemas/<name>`.
@@ -265,4 +277,72 @@ fn every_export_matches_its_committed_schema() {
         validate(&chat, &wrong_role).is_err(),
         "`human` is not a role"
     );
+}
+
+/// `homie export emmoe RUN` into `out`, then `homie emmoe score` on it (corrected, JSON).
+fn emmoe_scores(run: &Path, out: &Path, planner: &str) -> serde_json::Value {
+    let said = homie_ok(&[
+        "export",
+        "emmoe",
+        &run.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert!(said.contains("written to"), "{said}");
+    let path = |p: &str| out.join(p).display().to_string();
+    let exp = path(&format!("exp/{planner}"));
+    let (data, names) = (path("data"), path("name_dict.txt"));
+    let text = homie_ok(&[
+        "emmoe", "score", "--exp", &exp, "--data", &data, "--names", &names, "--json",
+    ]);
+    serde_json::from_str(&text).expect("JSON")
+}
+
+#[test]
+fn the_emmoe_export_scores_as_the_run_itself() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let tasks = [
+        "t001", "t005", "t008", "t011", "t020", "t031", "t042", "t077",
+    ];
+    let symbolic = crate::small_run(dir.path(), "symbolic", "symbolic", &tasks, false);
+    let scripted = scripted_run(dir.path(), false);
+    for (run, planner) in [(&symbolic, "symbolic"), (&scripted, "scripted")] {
+        let scores = emmoe_scores(run, &dir.path().join(format!("emmoe-{planner}")), planner);
+        let metrics: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(run.join("metrics.json")).expect("metrics"))
+                .expect("JSON");
+        let overall = &metrics["overall"];
+        assert_eq!(scores["trials"], overall["trials"], "{planner}");
+        assert_eq!(scores["successes"], overall["successes"], "{planner}");
+        for metric in ["sr", "plwsr", "tp", "srr", "ser"] {
+            let own = overall[metric]["value"].as_f64();
+            let emmoe = scores[metric].as_f64();
+            let agree = match (own, emmoe) {
+                (Some(a), Some(b)) => (a - b).abs() < 1e-12,
+                (a, b) => a == b,
+            };
+            assert!(
+                agree,
+                "{planner} {metric}: homie {own:?}, emmoe score {emmoe:?}"
+            );
+        }
+        assert_eq!(scores["problems"], serde_json::json!([]), "{planner}");
+    }
+    // The scripted run re-plans once: SRR is defined there, and agrees.
+    let scripted_srr = &emmoe_scores(&scripted, &dir.path().join("again"), "scripted")["srr"];
+    assert!(
+        scripted_srr.as_f64().is_some_and(|srr| srr > 0.0),
+        "{scripted_srr}"
+    );
+
+    // An export never writes into a folder that holds something.
+    let out = homie(&[
+        "export",
+        "emmoe",
+        &symbolic.display().to_string(),
+        "--out",
+        &symbolic.display().to_string(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not an empty folder"));
 }

@@ -44,9 +44,45 @@ pub fn journal_lines(path: &Path) -> Result<Vec<JournalLine>, MergeError> {
     journal::from_text(&text).map_err(|e| unreadable(e.to_string()))
 }
 
+/// Whether the output `path` would lie in the `journals/` folder of the run directory `run`
+/// (which holds journals only: an export or a report there would be read as one). Judged by
+/// the nearest folder of `path` that exists, canonical.
+pub fn inside_journals(run: &Path, path: &Path) -> bool {
+    let Ok(journals) = run.join("journals").canonicalize() else {
+        return false;
+    };
+    let absolute = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+    absolute
+        .ancestors()
+        .find_map(|folder| folder.canonicalize().ok())
+        .is_some_and(|folder| folder.starts_with(&journals))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn outputs_in_the_journals_folder_are_recognised_however_deep() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        std::fs::create_dir_all(dir.path().join("journals")).expect("journals");
+        assert!(inside_journals(
+            dir.path(),
+            &dir.path().join("journals/x.jsonl")
+        ));
+        assert!(inside_journals(
+            dir.path(),
+            &dir.path().join("journals/new/deeper/x")
+        ));
+        assert!(!inside_journals(
+            dir.path(),
+            &dir.path().join("report.html")
+        ));
+        assert!(!inside_journals(
+            dir.path(),
+            &dir.path().join("journalsx/a")
+        ));
+    }
 
     #[test]
     fn a_directory_without_journals_is_named() {

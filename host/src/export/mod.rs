@@ -7,13 +7,14 @@
 //! reason, so nothing is dropped silently.
 
 pub mod dpo;
+pub mod emmoe;
 pub mod records;
 pub mod sft;
 mod turns;
 pub(crate) mod writer;
 
 use crate::experiment::merge::MergeError;
-use crate::experiment::records::{journal_lines, journal_paths};
+use crate::experiment::records::{inside_journals, journal_lines, journal_paths};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -26,6 +27,8 @@ pub enum Format {
     Sft,
     /// One pair per failed round whose re-plan succeeded.
     Dpo,
+    /// The run in EMMOE-100's original layout ([`emmoe`]), for its scorers.
+    Emmoe,
 }
 
 /// How the records are laid out.
@@ -37,6 +40,8 @@ pub enum Style {
     /// LLaMA-Factory's ShareGPT layout (`conversations` of `human` and `gpt` turns, a `system`
     /// field), with a `dataset_info.json` entry beside the file (SFT only).
     ShareGpt,
+    /// The original benchmark's folders and files (EMMOE only).
+    Original,
     /// TRL's standard preference form: `prompt`, `chosen`, `rejected` as plain text (DPO only).
     Trl,
     /// EMMOE's own SFT sample (LLaVA style): `id`, the round's four first-person views as
@@ -60,10 +65,11 @@ impl FromStr for Format {
         match name {
             "sft" => Ok(Format::Sft),
             "dpo" => Ok(Format::Dpo),
+            "emmoe" => Ok(Format::Emmoe),
             _ => Err(UnknownName {
                 what: "export format",
                 name: name.to_string(),
-                expected: "sft, dpo",
+                expected: "sft, dpo, emmoe",
             }),
         }
     }
@@ -77,10 +83,11 @@ impl FromStr for Style {
             "sharegpt" => Ok(Style::ShareGpt),
             "trl" => Ok(Style::Trl),
             "llava" => Ok(Style::Llava),
+            "original" => Ok(Style::Original),
             _ => Err(UnknownName {
                 what: "export style",
                 name: name.to_string(),
-                expected: "openai, sharegpt, llava, trl",
+                expected: "openai, sharegpt, llava, trl, original",
             }),
         }
     }
@@ -92,6 +99,7 @@ impl Format {
         match self {
             Format::Sft => Style::OpenAi,
             Format::Dpo => Style::Trl,
+            Format::Emmoe => Style::Original,
         }
     }
 }
@@ -104,7 +112,8 @@ pub enum ExportError {
     Read(#[from] MergeError),
     /// The style does not apply to the format.
     #[error(
-        "the style {style:?} does not apply to {format:?} (sft: openai, sharegpt; dpo: trl, openai)"
+        "the style {style:?} does not apply to {format:?} (sft: openai, sharegpt, llava; dpo: trl, \
+         openai; emmoe: original)"
     )]
     Style {
         /// The format asked for.
@@ -115,6 +124,12 @@ pub enum ExportError {
     /// The output could not be written.
     #[error(transparent)]
     Write(#[from] writer::WriteError),
+    /// The output would lie among the run's journals.
+    #[error("{}: inside the run's journals/ folder, which holds journals only", .0.display())]
+    IntoJournals(PathBuf),
+    /// The output folder holds something already.
+    #[error("{}: exists and is not an empty folder; choose another --out", .0.display())]
+    Occupied(PathBuf),
 }
 
 /// What an export wrote and what it left out.
@@ -143,9 +158,16 @@ pub fn export(
         (format, style),
         (Format::Sft, Style::OpenAi | Style::ShareGpt | Style::Llava)
             | (Format::Dpo, Style::Trl | Style::OpenAi)
+            | (Format::Emmoe, Style::Original)
     );
     if !valid {
         return Err(ExportError::Style { format, style });
+    }
+    if inside_journals(run, out) {
+        return Err(ExportError::IntoJournals(out.to_path_buf()));
+    }
+    if format == Format::Emmoe {
+        return emmoe::export(run, out);
     }
     let paths = journal_paths(run)?;
     let mut file = writer::Whole::create(out)?;
@@ -163,6 +185,7 @@ pub fn export(
         let lines = match format {
             Format::Sft => sft::records(&trial, style, run, &mut skipped),
             Format::Dpo => dpo::records(&trial, style, &mut skipped),
+            Format::Emmoe => Vec::new(),
         };
         for line in lines {
             file.line(&line)?;

@@ -21,6 +21,7 @@ mod run;
 mod view;
 
 use crate::experiment::merge::MergeError;
+use crate::experiment::records::inside_journals;
 use crate::export::writer::{Whole, WriteError};
 use archive::JournalArchive;
 use minijinja::value::Serde;
@@ -159,15 +160,11 @@ pub fn render(runs: &[PathBuf], report_dir: &Path) -> Result<(String, usize), Re
 /// into place). `out` must not lie in a run's `journals/` folder.
 pub fn write_report(runs: &[PathBuf], out: &Path) -> Result<ReportSummary, ReportError> {
     let folder = report_folder(out)?;
-    for run in runs {
-        if let Ok(journals) = run.join("journals").canonicalize()
-            && folder.starts_with(&journals)
-        {
-            return Err(ReportError::Output {
-                path: out.to_path_buf(),
-                message: "inside a run's journals/ folder, which holds journals only".to_string(),
-            });
-        }
+    if runs.iter().any(|run| inside_journals(run, out)) {
+        return Err(ReportError::Output {
+            path: out.to_path_buf(),
+            message: "inside a run's journals/ folder, which holds journals only".to_string(),
+        });
     }
     let (html, trials) = render(runs, &folder)?;
     let mut file = Whole::create(out)?;
