@@ -279,6 +279,37 @@ fn every_export_matches_its_committed_schema() {
     );
 }
 
+/// The committed schema `name`, read.
+fn schema(name: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(committed_schema(name)).expect("schema");
+    serde_json::from_str(&text).expect("a JSON schema")
+}
+
+/// Checks every JSON file of the `emmoe` export in `out` against its committed schema.
+fn validate_emmoe_files(out: &Path) {
+    let mut files = vec![(out.join("tasks.json"), "emmoe-tasks.schema.json")];
+    let mut folders = vec![out.to_path_buf()];
+    while let Some(folder) = folders.pop() {
+        for entry in std::fs::read_dir(&folder).expect("folder").flatten() {
+            let path = entry.path();
+            match path.file_name().and_then(|n| n.to_str()) {
+                _ if path.is_dir() => folders.push(path),
+                Some("conversation.json") => files.push((path, "emmoe-conversation.schema.json")),
+                Some("keypath.json") => files.push((path, "emmoe-keypath.schema.json")),
+                _ => {}
+            }
+        }
+    }
+    assert!(files.len() >= 3, "{files:?}");
+    for (path, name) in files {
+        let value: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).expect("file")).expect("JSON");
+        if let Err(e) = validate(&schema(name), &value) {
+            panic!("{}: {e}", path.display());
+        }
+    }
+}
+
 /// `homie export emmoe RUN` into `out`, then `homie emmoe score` on it (corrected, JSON).
 fn emmoe_scores(run: &Path, out: &Path, planner: &str) -> serde_json::Value {
     let said = homie_ok(&[
@@ -289,6 +320,7 @@ fn emmoe_scores(run: &Path, out: &Path, planner: &str) -> serde_json::Value {
         &out.display().to_string(),
     ]);
     assert!(said.contains("written to"), "{said}");
+    validate_emmoe_files(out);
     let path = |p: &str| out.join(p).display().to_string();
     let exp = path(&format!("exp/{planner}"));
     let (data, names) = (path("data"), path("name_dict.txt"));

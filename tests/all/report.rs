@@ -1,6 +1,8 @@
 //! `homie report` on real runs: what one run's report holds, two runs side by side with their
-//! comparison, refusals, and the page at work in a real headless Chromium (its filter, sort
-//! and journal viewer, no page errors, a screenshot that is not blank).
+//! comparison, refusals, and the page at work in a real headless Chromium: the default run's
+//! report (under 5 MB, nothing fetched, no page errors, filter, sort and journal viewer at
+//! work, a screenshot that is not blank), the failed-only filter, and markup in an answer shown
+//! as text.
 //!
 //! The browser test needs Chromium on `PATH` (Debian's `chromium`); where it is absent it says
 //! so and passes, unless `HOMIE_REQUIRE_CHROMIUM` is set, as CI sets it.
@@ -233,65 +235,94 @@ fn ink(bytes: &[u8]) -> (f64, usize) {
     )
 }
 
-#[test]
-fn the_report_works_in_a_real_browser() {
-    let Some(chromium) = find_chromium() else {
+/// A headless Chromium, or `None` (the test then passes, saying so) when there is none and
+/// `HOMIE_REQUIRE_CHROMIUM` is not set.
+fn chromium() -> Option<Chromium> {
+    let Some(binary) = find_chromium() else {
         assert!(
             std::env::var_os("HOMIE_REQUIRE_CHROMIUM").is_none(),
             "HOMIE_REQUIRE_CHROMIUM is set but no chromium is on PATH"
         );
         eprintln!("skipped: no chromium on PATH (Debian: apt-get install chromium)");
+        return None;
+    };
+    Some(Chromium::start(&binary, 1280, 1600).expect("chromium starts"))
+}
+
+/// Opens the report `page` (with `fragment`, e.g. `#journal:…`) and waits for its journals.
+fn open(browser: &mut Chromium, page: &Path, fragment: &str) {
+    browser
+        .open(&format!("file://{}{fragment}", page.display()))
+        .expect("the page loads");
+    let ready = browser.evaluate("window.homieReport.ready").expect("ready");
+    assert_eq!(ready, true, "the journals inflate");
+}
+
+/// The ids of the task rows shown, in order.
+const VISIBLE: &str = "Array.from(document.querySelectorAll('#task-table tbody tr'))\
+                       .filter((row) => !row.hidden).map((row) => row.cells[0].textContent)";
+
+/// Types `text` into the filter; the rows then shown.
+fn filter(browser: &mut Chromium, text: &str) -> serde_json::Value {
+    let script = format!(
+        "(() => {{ const f = document.getElementById('filter'); f.value = {text:?}; \
+         f.dispatchEvent(new Event('input')); return {VISIBLE}; }})()"
+    );
+    browser.evaluate(&script).expect("filter")
+}
+
+#[test]
+fn the_default_run_s_report_works_in_a_real_browser() {
+    let Some(mut browser) = chromium() else {
         return;
     };
     let dir = tempfile::tempdir().expect("tempdir");
-    let run = small_run(dir.path(), "symbolic", "symbolic", &TASKS, true);
+    let run = dir.path().join("default");
+    let config = homie_tests::root().join("config.toml");
+    let run_arg = run.display().to_string();
+    homie_ok(&[
+        "run",
+        &config.display().to_string(),
+        "--out",
+        &run_arg,
+        "--quiet",
+    ]);
     let out = run.join("report.html");
-    report(&[&run], &out);
+    let html = report(&[&run], &out);
+    assert!(
+        html.len() < 5 << 20,
+        "{} bytes: the bound is 5 MB",
+        html.len()
+    );
+    for link in links(&html) {
+        assert!(!link.contains("://"), "nothing is fetched: {link}");
+    }
 
-    let mut browser = Chromium::start(&chromium, 1280, 1600).expect("chromium starts");
-    browser
-        .open(&format!("file://{}", out.display()))
-        .expect("the page loads");
-    assert_eq!(
-        browser.evaluate("window.homieReport.ready").expect("ready"),
-        true
+    open(&mut browser, &out, "");
+    let all = filter(&mut browser, "");
+    assert_eq!(all.as_array().map(Vec::len), Some(100), "every task");
+    assert_eq!(filter(&mut browser, "t042"), serde_json::json!(["t042"]));
+    let words = filter(&mut browser, "fridge milk");
+    assert!(
+        words
+            .as_array()
+            .is_some_and(|rows| (1..100).contains(&rows.len())),
+        "{words}"
     );
-    let visible = "Array.from(document.querySelectorAll('#task-table tbody tr'))\
-                   .filter((row) => !row.hidden).map((row) => row.cells[0].textContent)";
-    let filter = |text: &str| {
-        format!(
-            "(() => {{ const f = document.getElementById('filter'); f.value = {text:?}; \
-             f.dispatchEvent(new Event('input')); return {visible}; }})()"
-        )
-    };
-    assert_eq!(
-        browser.evaluate(&filter("t005")).expect("filter"),
-        serde_json::json!(["t005"])
-    );
-    assert_eq!(
-        browser.evaluate(&filter("")).expect("no filter"),
-        serde_json::json!(TASKS)
-    );
-    let failed_only = format!(
-        "(() => {{ document.getElementById('failed-only').click(); const shown = {visible}; \
-         document.getElementById('failed-only').click(); return shown; }})()"
-    );
-    assert_eq!(
-        browser.evaluate(&failed_only).expect("failed only"),
-        serde_json::json!(["t005", "t011"])
-    );
+    filter(&mut browser, "");
     let sort = format!(
         "(() => {{ const h = document.querySelector('#task-table thead th'); h.click(); h.click(); \
-         return {visible}; }})()"
+         return {VISIBLE}; }})()"
     );
+    let sorted = browser.evaluate(&sort).expect("sort");
     assert_eq!(
-        browser.evaluate(&sort).expect("sort"),
-        serde_json::json!(["t011", "t008", "t005", "t001"])
+        (sorted[0].as_str(), sorted[99].as_str()),
+        (Some("t100"), Some("t001"))
     );
 
     let journal = browser
         .evaluate(
-            "(async () => { location.hash = '#journal:0/t005-1'; \
+            "(async () => { location.hash = '#journal:0/t042-2'; \
              const dialog = document.getElementById('journal'); \
              for (let i = 0; i < 200 && !dialog.open; i++) await new Promise((r) => setTimeout(r, 25)); \
              const img = dialog.querySelector('img.top-down'); await img.decode(); \
@@ -305,7 +336,7 @@ fn the_report_works_in_a_real_browser() {
     );
     let text = journal[2].as_str().expect("text");
     assert!(
-        text.contains("t005 · trial 1") && text.contains("Round 1"),
+        text.contains("t042 · trial 2") && text.contains("Round 1"),
         "{text}"
     );
 
@@ -321,6 +352,66 @@ fn the_report_works_in_a_real_browser() {
         "{} looks blank: {inked:.3} inked, {colours} colours",
         saved.display()
     );
+    assert_eq!(
+        browser.page_errors(),
+        Vec::<String>::new(),
+        "no page errors"
+    );
+}
+
+#[test]
+fn in_a_real_browser_failed_only_keeps_the_tasks_with_a_failed_trial() {
+    let Some(mut browser) = chromium() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = small_run(dir.path(), "symbolic", "symbolic", &TASKS, true);
+    let out = run.join("report.html");
+    report(&[&run], &out);
+    open(&mut browser, &out, "");
+    let failed_only = format!(
+        "(() => {{ document.getElementById('failed-only').click(); const shown = {VISIBLE}; \
+         document.getElementById('failed-only').click(); return [shown, {VISIBLE}]; }})()"
+    );
+    let shown = browser.evaluate(&failed_only).expect("failed only");
+    assert_eq!(shown[0], serde_json::json!(["t005", "t011"]));
+    assert_eq!(
+        shown[1],
+        serde_json::json!(TASKS),
+        "unticked, every task again"
+    );
+    assert_eq!(
+        browser.page_errors(),
+        Vec::<String>::new(),
+        "no page errors"
+    );
+}
+
+#[test]
+fn in_a_real_browser_markup_in_an_answer_stays_text() {
+    let Some(mut browser) = chromium() else {
+        return;
+    };
+    let dir = tempfile::tempdir().expect("tempdir");
+    let hostile = hostile_run(dir.path());
+    let out = hostile.join("report.html");
+    report(&[&hostile], &out);
+    open(&mut browser, &out, "#journal:0/t008-1");
+    let shown = browser
+        .evaluate(
+            "[document.getElementById('journal').open, \
+             document.getElementById('journal-body').textContent, typeof window.injected, \
+             document.querySelectorAll('#journal-body script, #journal-body b').length]",
+        )
+        .expect("the journal opens from the link");
+    assert_eq!(shown[0], true, "opened from the address's fragment");
+    let text = shown[1].as_str().expect("text");
+    assert!(
+        text.contains("<script>window.injected=2</script>"),
+        "{text}"
+    );
+    assert_eq!(shown[2], "undefined", "no injected script ran");
+    assert_eq!(shown[3], 0, "no injected element");
     assert_eq!(
         browser.page_errors(),
         Vec::<String>::new(),

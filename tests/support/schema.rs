@@ -1,16 +1,18 @@
 //! A validator for the part of JSON Schema (draft 2020-12) that the exports' committed schemas
 //! use: `type`, `properties`, `required`, `additionalProperties: false`, `items`, `minItems`,
-//! `maxItems`, `oneOf`, `const`, `$ref` into `$defs`, and the annotations `$schema`, `title` and
-//! `description`. A schema using any other keyword is refused, so a schema that grows past
+//! `maxItems`, `minimum`, `oneOf`, `const`, `$ref` into `$defs`, and the annotations `$schema`,
+//! `title`, `description` and `format`. A schema using any other keyword is refused, so a schema that grows past
 //! this subset fails its test instead of passing unchecked.
 
 use serde_json::Value;
 
 /// The keywords understood.
-const KEYWORDS: [&str; 14] = [
+const KEYWORDS: [&str; 16] = [
     "$schema",
     "title",
     "description",
+    "format",
+    "minimum",
     "type",
     "properties",
     "required",
@@ -54,6 +56,13 @@ fn check(root: &Value, schema: &Value, value: &Value, at: &str) -> Result<(), St
     }
     if let Some(kind) = schema.get("type").and_then(Value::as_str) {
         check_type(kind, value, at)?;
+    }
+    if let (Some(minimum), Some(number)) = (
+        schema.get("minimum").and_then(Value::as_f64),
+        value.as_f64(),
+    ) && number < minimum
+    {
+        return Err(format!("{at}: {number} is below the minimum {minimum}"));
     }
     if let Some(options) = schema.get("oneOf").and_then(Value::as_array) {
         let matching = options

@@ -6,7 +6,7 @@
 //! <out>/data/<split>/<id>/keypath.json                  the task's keypaths
 //! <out>/data/<split>/<id>/info.txt                      its text and expert demonstration
 //! <out>/name_dict.txt                                   every name, standing for itself
-//! <out>/tasks.json                                      numeric id → homie task id
+//! <out>/tasks.json                                      [{"id": numeric id, "task": homie id}]
 //! ```
 //!
 //! EMMOE's tasks are numbered: a task id `t<digits>` (or digits) keeps its number when every
@@ -18,6 +18,7 @@
 //!
 //! The export is written into `<out>.partial/` and renamed into place when whole.
 
+use super::records::{Conversation, KeypathFile, TaskNumber};
 use super::{ExportError, ExportReport};
 use crate::experiment::manifest::Manifest;
 use crate::experiment::merge::MergeError;
@@ -184,11 +185,13 @@ fn write_task(
     skipped: &mut BTreeMap<String, usize>,
 ) -> Result<(), ExportError> {
     let folder = data.join(&record.split).join(number.to_string());
-    let keypaths: Vec<Vec<String>> = record
-        .keypaths
-        .iter()
-        .map(|path| path.iter().map(Subtask::to_string).collect())
-        .collect();
+    let keypaths = KeypathFile(
+        record
+            .keypaths
+            .iter()
+            .map(|path| path.iter().map(Subtask::to_string).collect())
+            .collect(),
+    );
     let text = serde_json::to_string_pretty(&keypaths).unwrap_or_default() + "\n";
     write(&folder.join("keypath.json"), &text)?;
     match record.keypaths.first() {
@@ -237,7 +240,7 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
         let number = *ids
             .get(&record.task_id)
             .ok_or_else(|| unreadable("a task the manifest does not list"))?;
-        let rounds = conversation(&lines, &mut skipped);
+        let rounds = Conversation(conversation(&lines, &mut skipped));
         let text = serde_json::to_string_pretty(&rounds).unwrap_or_default() + "\n";
         let trial = (record.trial + 1).to_string();
         write(
@@ -257,7 +260,14 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
     let groups: Vec<String> = names.iter().map(|n| format!("{n}:\n{n}\n")).collect();
     let dict = groups.join("\n");
     write(&staging.join("name_dict.txt"), &dict)?;
-    let table: BTreeMap<u32, &str> = ids.iter().map(|(id, n)| (*n, id.as_str())).collect();
+    let mut table: Vec<TaskNumber> = ids
+        .iter()
+        .map(|(task, &id)| TaskNumber {
+            id,
+            task: task.clone(),
+        })
+        .collect();
+    table.sort_by_key(|entry| entry.id);
     let text = serde_json::to_string_pretty(&table).unwrap_or_default() + "\n";
     write(&staging.join("tasks.json"), &text)?;
     if out.exists() {

@@ -132,6 +132,28 @@ pub struct ChatPair {
     pub rejected: Vec<Message>,
 }
 
+/// `conversation.json` of the `emmoe` export: the saved rounds of one trial, each
+/// `"USER:\n" + round instruction + "ASSISTANT:\n" + answer + "\n"`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(transparent)]
+pub struct Conversation(pub Vec<String>);
+
+/// `keypath.json` of the `emmoe` export: the task's keypaths, each a list of bracket subtasks
+/// (`"[Put, apple, table]"`) ending in `"[End]"`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(transparent)]
+pub struct KeypathFile(pub Vec<Vec<String>>);
+
+/// One entry of the `emmoe` export's `tasks.json`: a numeric EMMOE id and the homie task.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TaskNumber {
+    /// The numeric id (the folder name under `exp/<planner>/` and `data/<split>/`).
+    pub id: u32,
+    /// The homie task id.
+    pub task: String,
+}
+
 /// One exported record, of any format and style (written as the record itself).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 #[serde(untagged)]
@@ -156,6 +178,9 @@ pub fn schemas() -> Vec<(&'static str, Schema)> {
         ("sft-llava.schema.json", schema_for!(LlavaSample)),
         ("dpo-trl.schema.json", schema_for!(TextPair)),
         ("dpo-openai.schema.json", schema_for!(ChatPair)),
+        ("emmoe-conversation.schema.json", schema_for!(Conversation)),
+        ("emmoe-keypath.schema.json", schema_for!(KeypathFile)),
+        ("emmoe-tasks.schema.json", schema_for!(Vec<TaskNumber>)),
     ]
 }
 
