@@ -418,3 +418,48 @@ fn in_a_real_browser_markup_in_an_answer_stays_text() {
         "no page errors"
     );
 }
+
+#[test]
+fn a_journal_naming_paths_outside_its_run_links_nothing_there() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let run = small_run(dir.path(), "symbolic", "symbolic", &["t001"], true);
+    let journal = run.join("journals/t001-1.jsonl");
+    let original = std::fs::read_to_string(&journal).expect("journal");
+    let renamed = original.replace("\"task_id\":\"t001\"", "\"task_id\":\"../../t001\"");
+    std::fs::write(&journal, renamed).expect("journal");
+    // Where `images/<task>-1/` would lead with that task id: a picture is there to be found.
+    let elsewhere = dir.path().join("t001-1");
+    std::fs::create_dir_all(&elsewhere).expect("folder");
+    std::fs::write(elsewhere.join("top-down.png"), b"png").expect("picture");
+    let html = report(&[&run], &run.join("report.html"));
+    let outside: Vec<String> = links(&html)
+        .into_iter()
+        .filter(|link| !link.starts_with('#') && link.contains(".."))
+        .collect();
+    assert!(outside.is_empty(), "pictures outside the run: {outside:?}");
+    assert!(
+        !html.contains("top-down.png"),
+        "the renamed trial's picture is not looked for"
+    );
+    // The split names a folder of the emmoe export: only train and test are taken.
+    std::fs::write(
+        &journal,
+        original.replace("\"split\":\"train\"", "\"split\":\"../../x\""),
+    )
+    .expect("journal");
+    let out = dir.path().join("emmoe");
+    let refused = homie(&[
+        "export",
+        "emmoe",
+        &run.display().to_string(),
+        "--out",
+        &out.display().to_string(),
+    ]);
+    assert_eq!(refused.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        stderr.contains("t001-1.jsonl") && stderr.contains("split"),
+        "{stderr}"
+    );
+    assert!(!out.exists() && !dir.path().join("x").exists());
+}

@@ -240,6 +240,9 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
         let number = *ids
             .get(&record.task_id)
             .ok_or_else(|| unreadable("a task the manifest does not list"))?;
+        if !crate::task::SPLITS.contains(&record.split.as_str()) {
+            return Err(unreadable("a split other than train and test").into());
+        }
         let rounds = Conversation(conversation(&lines, &mut skipped));
         let text = serde_json::to_string_pretty(&rounds).unwrap_or_default() + "\n";
         let trial = (record.trial + 1).to_string();

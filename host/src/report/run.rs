@@ -8,6 +8,7 @@ use crate::experiment::manifest::Manifest;
 use crate::experiment::records::{journal_lines, journal_paths};
 use crate::experiment::run_dir::{RunDirectory, trial_name};
 use crate::journal::JournalLine;
+use crate::safe_name;
 use crate::source::Source;
 use homie_metrics::TrialRecord;
 use minijinja::Environment;
@@ -82,10 +83,13 @@ impl RunData {
             let lines = journal_lines(&journal)?;
             let (facts, record) = trial_of(&lines).map_err(unreadable(&journal))?;
             let name = trial_name(&record.task_id, record.trial);
-            let images = TrialImages::in_folder(
-                &directory.images_path(&record.task_id, record.trial),
-                report_dir,
-            );
+            let images = if safe_name::is_safe(&record.task_id) {
+                let folder = directory.images_path(&record.task_id, record.trial);
+                TrialImages::in_folder(&folder, report_dir)
+            } else {
+                // A journal from elsewhere may name any path: its pictures are not looked for.
+                TrialImages::default()
+            };
             let html = journal_view::render(env, &lines, &record, &label, &images)?;
             let key = format!("{index}/{name}");
             archive.add(&key, &html);
