@@ -20,7 +20,7 @@
 //! the scenes target takes about 20 minutes for a million cases, the others a few; the
 //! hostile-command target runs a tenth of the count, each case building a physics world
 //! (`HOMIE_FUZZ_CASES=10000000 cargo test --test all -- fuzz::hostile_skill` for a million of
-//! those, about 45 minutes).
+//! those: about an hour of one core's time, 62 CPU minutes when last run).
 
 use homie::source::{Source, SourceError};
 use homie_plugin_api::protocol::Framing;
