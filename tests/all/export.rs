@@ -32,6 +32,14 @@ fn scripted_run(dir: &Path, views: bool) -> PathBuf {
     dir.join("scripted")
 }
 
+/// `homie export FORMAT RUN --out OUT [--style STYLE]`, asserting it succeeds; what it said.
+fn export_ok(format: &str, run: &Path, out: &Path, style: Option<&str>) -> String {
+    let (run, out) = (run.display().to_string(), out.display().to_string());
+    let mut args = vec!["export", format, &run, "--out", &out];
+    args.extend(style.iter().flat_map(|style| ["--style", style]));
+    homie_ok(&args)
+}
+
 /// The JSON lines of `path`.
 fn lines(path: &Path) -> Vec<serde_json::Value> {
     std::fs::read_to_string(path)
@@ -75,16 +83,9 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     let (system, rounds) = journal(&run);
     let success: Vec<bool> = rounds.iter().map(|r| r.2).collect();
     assert_eq!(success, [false, true, true, true], "the script's rounds");
-    let run_arg = run.display().to_string();
 
     let dpo = dir.path().join("out/dpo.jsonl");
-    let said = homie_ok(&[
-        "export",
-        "dpo",
-        &run_arg,
-        "--out",
-        &dpo.display().to_string(),
-    ]);
+    let said = export_ok("dpo", &run, &dpo, None);
     assert!(
         said.starts_with("1 records from 1 trials written to"),
         "{said}"
@@ -99,13 +100,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     );
 
     let sft = dir.path().join("out/sft.jsonl");
-    homie_ok(&[
-        "export",
-        "sft",
-        &run_arg,
-        "--out",
-        &sft.display().to_string(),
-    ]);
+    export_ok("sft", &run, &sft, None);
     let expected: Vec<serde_json::Value> = rounds[1..]
         .iter()
         .map(|(prompt, answer, _)| {
@@ -119,15 +114,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
     assert_eq!(lines(&sft), expected);
 
     let share = dir.path().join("out/homie-sft.jsonl");
-    let said = homie_ok(&[
-        "export",
-        "sft",
-        &run_arg,
-        "--out",
-        &share.display().to_string(),
-        "--style",
-        "sharegpt",
-    ]);
+    let said = export_ok("sft", &run, &share, Some("sharegpt"));
     assert!(said.contains("dataset_info.json"), "{said}");
     assert_eq!(
         lines(&share)[0]["conversations"][1]["value"],
@@ -138,15 +125,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
 
     // This run rendered no views: every LLaVA sample is left out, and said so.
     let llava = dir.path().join("out/llava.jsonl");
-    let said = homie_ok(&[
-        "export",
-        "sft",
-        &run_arg,
-        "--out",
-        &llava.display().to_string(),
-        "--style",
-        "llava",
-    ]);
+    let said = export_ok("sft", &run, &llava, Some("llava"));
     assert!(said.starts_with("0 records"), "{said}");
     assert!(
         said.contains("skipped 3: the run rendered no views"),
@@ -155,13 +134,7 @@ fn sft_and_dpo_exports_equal_the_hand_computed_records() {
 
     // The same run exports the same bytes.
     let again = dir.path().join("out/dpo-again.jsonl");
-    homie_ok(&[
-        "export",
-        "dpo",
-        &run_arg,
-        "--out",
-        &again.display().to_string(),
-    ]);
+    export_ok("dpo", &run, &again, None);
     assert_eq!(
         std::fs::read(&dpo).expect("a"),
         std::fs::read(&again).expect("b")
@@ -223,7 +196,7 @@ fn the_committed_schemas_are_those_of_the_record_types() {
 #[test]
 fn every_export_matches_its_committed_schema() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let run = scripted_run(dir.path(), true).display().to_string();
+    let run = scripted_run(dir.path(), true);
     let exports = [
         ("sft", "openai", "sft-openai.schema.json"),
         ("sft", "sharegpt", "sft-sharegpt.schema.json"),
@@ -237,8 +210,7 @@ fn every_export_matches_its_committed_schema() {
         )
         .expect("a JSON schema");
         let out = dir.path().join(format!("{format}-{style}.jsonl"));
-        let out_arg = out.display().to_string();
-        homie_ok(&["export", format, &run, "--out", &out_arg, "--style", style]);
+        export_ok(format, &run, &out, Some(style));
         let records = lines(&out);
         assert!(!records.is_empty(), "{format} {style}: no records");
         for record in &records {
@@ -312,13 +284,7 @@ fn validate_emmoe_files(out: &Path) {
 
 /// `homie export emmoe RUN` into `out`, then `homie emmoe score` on it (corrected, JSON).
 fn emmoe_scores(run: &Path, out: &Path, planner: &str) -> serde_json::Value {
-    let said = homie_ok(&[
-        "export",
-        "emmoe",
-        &run.display().to_string(),
-        "--out",
-        &out.display().to_string(),
-    ]);
+    let said = export_ok("emmoe", run, out, None);
     assert!(said.contains("written to"), "{said}");
     validate_emmoe_files(out);
     let path = |p: &str| out.join(p).display().to_string();

@@ -1,9 +1,11 @@
 //! The records of a run directory's committed trials, read from its journals (the one source of
 //! truth): what `homie compare` scores and `homie export` turns into training data.
 
+use super::manifest::Manifest;
 use super::merge::{MergeError, record_of};
 use super::run_dir::RunDirectory;
 use crate::journal::{self, JournalLine};
+use crate::source::Source;
 use homie_metrics::TrialRecord;
 use std::path::{Path, PathBuf};
 
@@ -42,6 +44,26 @@ pub fn journal_lines(path: &Path) -> Result<Vec<JournalLine>, MergeError> {
     };
     let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
     journal::from_text(&text).map_err(|e| unreadable(e.to_string()))
+}
+
+/// The run directory `run`'s `manifest.json` and `config.toml` (as written), each read as a
+/// data file (a regular file of at most 16 MiB); an error names the file.
+pub fn run_setup(run: &Path) -> Result<(Manifest, String), MergeError> {
+    let read = |name: &str| {
+        let path = run.join(name);
+        Source::read(&path)
+            .map(|source| source.text)
+            .map_err(|e| MergeError::Unreadable {
+                path,
+                message: e.message,
+            })
+    };
+    let manifest =
+        serde_json::from_str(&read("manifest.json")?).map_err(|e| MergeError::Unreadable {
+            path: run.join("manifest.json"),
+            message: e.to_string(),
+        })?;
+    Ok((manifest, read("config.toml")?))
 }
 
 /// Whether the output `path` would lie in the `journals/` folder of the run directory `run`

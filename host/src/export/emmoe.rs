@@ -19,17 +19,17 @@
 //! The export is written into `<out>.partial/` and renamed into place when whole.
 
 use super::records::{Conversation, KeypathFile, TaskNumber};
+use super::writer::failed;
 use super::{ExportError, ExportReport};
 use crate::experiment::manifest::Manifest;
 use crate::experiment::merge::MergeError;
-use crate::experiment::records::{journal_lines, journal_paths};
+use crate::experiment::records::{journal_lines, journal_paths, run_setup};
 use crate::journal::{self, JournalLine};
 use crate::safe_name;
-use crate::source::Source;
 use homie_metrics::TrialRecord;
 use homie_plugin_api::{Action, Subtask};
 use std::collections::{BTreeMap, BTreeSet};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Why a task has no `info.txt`.
 pub(crate) const OTHER_EXPERT: &str =
@@ -38,22 +38,12 @@ pub(crate) const OTHER_EXPERT: &str =
 /// Why a round is not saved (the original saved parsed rounds only).
 pub(crate) const UNPARSED: &str = "a round whose answer did not parse";
 
-/// A file of the export that could not be written.
-fn write_error(path: &Path) -> impl Fn(std::io::Error) -> ExportError + '_ {
-    move |e| {
-        ExportError::Write(super::writer::WriteError {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })
-    }
-}
-
 /// Writes `text` to `path`, creating its folder.
 fn write(path: &Path, text: &str) -> Result<(), ExportError> {
     if let Some(folder) = path.parent() {
-        std::fs::create_dir_all(folder).map_err(write_error(folder))?;
+        std::fs::create_dir_all(folder).map_err(failed(folder))?;
     }
-    std::fs::write(path, text).map_err(write_error(path))
+    Ok(std::fs::write(path, text).map_err(failed(path))?)
 }
 
 /// The number of a task id `t<digits>` or `<digits>`.
@@ -156,23 +146,15 @@ fn names_of(record: &TrialRecord, names: &mut BTreeSet<String>) {
     names.extend(keypath_names.chain(step_names).flatten().cloned());
 }
 
-/// The run's manifest and configuration.
+/// The run's manifest (its planner's name checked for use in a path) and configuration.
 fn setup(run: &Path) -> Result<(Manifest, String), ExportError> {
-    let unreadable = |path: PathBuf, message: String| MergeError::Unreadable { path, message };
-    let read = |name: &str| {
-        let path = run.join(name);
-        Source::read(&path)
-            .map(|s| s.text)
-            .map_err(|e| unreadable(path, e.message))
-    };
-    let text = read("manifest.json")?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| unreadable(run.join("manifest.json"), e.to_string()))?;
+    let (manifest, config) = run_setup(run)?;
     if !safe_name::is_safe(&manifest.planner) {
         let message = format!("the planner's name {}", safe_name::RULE);
-        return Err(unreadable(run.join("manifest.json"), message).into());
+        let path = run.join("manifest.json");
+        return Err(MergeError::Unreadable { path, message }.into());
     }
-    Ok((manifest, read("config.toml")?))
+    Ok((manifest, config))
 }
 
 /// Writes the task files of `record` (its first trial seen) under `data`.
@@ -218,7 +200,7 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
     name.push(".partial");
     let staging = out.with_file_name(name);
     if staging.exists() {
-        std::fs::remove_dir_all(&staging).map_err(write_error(&staging))?;
+        std::fs::remove_dir_all(&staging).map_err(failed(&staging))?;
     }
     let ids = numeric_ids(manifest.tasks.iter().map(|t| t.id.as_str()));
     let models = skill_bindings(&config);
@@ -230,13 +212,8 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
             path: path.clone(),
             message: message.to_string(),
         };
-        let (Some(JournalLine::Start { instruction, .. }), Some(JournalLine::End { record, .. })) =
-            (lines.first(), lines.last())
-        else {
-            return Err(
-                unreadable("not a committed journal (a start line, then an end line)").into(),
-            );
-        };
+        let ends = journal::ends(&lines).map_err(unreadable)?;
+        let (instruction, record) = (ends.instruction, ends.record);
         let number = *ids
             .get(&record.task_id)
             .ok_or_else(|| unreadable("a task the manifest does not list"))?;
@@ -274,9 +251,9 @@ pub fn export(run: &Path, out: &Path) -> Result<ExportReport, ExportError> {
     let text = serde_json::to_string_pretty(&table).unwrap_or_default() + "\n";
     write(&staging.join("tasks.json"), &text)?;
     if out.exists() {
-        std::fs::remove_dir(out).map_err(write_error(out))?;
+        std::fs::remove_dir(out).map_err(failed(out))?;
     }
-    std::fs::rename(&staging, out).map_err(write_error(out))?;
+    std::fs::rename(&staging, out).map_err(failed(out))?;
     Ok(ExportReport {
         out: out.to_path_buf(),
         records: paths.len(),

@@ -177,7 +177,7 @@ pub fn export(
         let lines = journal_lines(path)?;
         let trial = Trial::of(&lines).map_err(|message| MergeError::Unreadable {
             path: path.clone(),
-            message,
+            message: message.to_string(),
         })?;
         for (reason, count) in &trial.skipped {
             *skipped.entry(reason.to_string()).or_insert(0) += count;

@@ -46,19 +46,8 @@ pub struct Trial {
 
 impl Trial {
     /// Reads a committed journal; an error says what is missing.
-    pub fn of(lines: &[JournalLine]) -> Result<Trial, String> {
-        let Some(JournalLine::Start {
-            task,
-            trial,
-            system_prompt,
-            ..
-        }) = lines.first()
-        else {
-            return Err("the journal does not begin with a start line".to_string());
-        };
-        let Some(JournalLine::End { record, .. }) = lines.last() else {
-            return Err("the journal does not end with an end line".to_string());
-        };
+    pub fn of(lines: &[JournalLine]) -> Result<Trial, &'static str> {
+        let ends = journal::ends(lines)?;
         let mut skipped = BTreeMap::new();
         let turns = journal::rounds(lines)
             .map(|round| {
@@ -70,10 +59,10 @@ impl Trial {
             })
             .collect();
         Ok(Trial {
-            task: task.clone(),
-            trial: *trial,
-            system: system_prompt.clone(),
-            success: homie_metrics::is_success(&record.keypaths, &record.steps),
+            task: ends.task.to_string(),
+            trial: ends.trial,
+            system: ends.system_prompt.to_string(),
+            success: homie_metrics::is_success(&ends.record.keypaths, &ends.record.steps),
             turns,
             skipped,
         })

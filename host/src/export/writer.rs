@@ -22,7 +22,8 @@ pub(crate) struct Whole {
     file: BufWriter<File>,
 }
 
-fn failed(path: &Path) -> impl Fn(std::io::Error) -> WriteError + '_ {
+/// An I/O error on `path` as a write error naming it.
+pub(crate) fn failed(path: &Path) -> impl Fn(std::io::Error) -> WriteError + '_ {
     move |e| WriteError {
         path: path.to_path_buf(),
         message: e.to_string(),

@@ -188,6 +188,50 @@ pub fn from_text(text: &str) -> Result<Vec<JournalLine>, JournalError> {
         .collect()
 }
 
+/// What the first and last lines of a committed journal say: the trial's setup and its record.
+#[derive(Debug, Clone, Copy)]
+pub struct Ends<'a> {
+    /// The task id.
+    pub task: &'a str,
+    /// The trial index (from 0).
+    pub trial: u32,
+    /// The scene's name.
+    pub scene: &'a str,
+    /// The instruction.
+    pub instruction: &'a str,
+    /// The system prompt.
+    pub system_prompt: &'a str,
+    /// The record scored by the metrics.
+    pub record: &'a TrialRecord,
+}
+
+/// The setup and record of a committed journal (a start line first, an end line last); an
+/// error says which is missing.
+pub fn ends(journal: &[JournalLine]) -> Result<Ends<'_>, &'static str> {
+    let Some(JournalLine::Start {
+        task,
+        trial,
+        scene,
+        instruction,
+        system_prompt,
+        ..
+    }) = journal.first()
+    else {
+        return Err("the journal does not begin with a start line");
+    };
+    let Some(JournalLine::End { record, .. }) = journal.last() else {
+        return Err("the journal does not end with an end line");
+    };
+    Ok(Ends {
+        task,
+        trial: *trial,
+        scene,
+        instruction,
+        system_prompt,
+        record,
+    })
+}
+
 /// The rounds of a journal, in order.
 pub fn rounds(journal: &[JournalLine]) -> impl Iterator<Item = &RoundRecord> {
     journal.iter().filter_map(|line| match line {

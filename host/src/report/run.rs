@@ -5,11 +5,10 @@ use super::archive::JournalArchive;
 use super::journal_view::{self, TrialImages};
 use super::{ReportError, run_letter};
 use crate::experiment::manifest::Manifest;
-use crate::experiment::records::{journal_lines, journal_paths};
+use crate::experiment::records::{journal_lines, journal_paths, run_setup};
 use crate::experiment::run_dir::{RunDirectory, trial_name};
-use crate::journal::JournalLine;
+use crate::journal;
 use crate::safe_name;
-use crate::source::Source;
 use homie_metrics::TrialRecord;
 use minijinja::Environment;
 use std::path::{Path, PathBuf};
@@ -64,13 +63,7 @@ impl RunData {
             .canonicalize()
             .map_err(|e| unreadable(path)(e.to_string()))?;
         let directory = RunDirectory::at(&path);
-        let source = |name: &str| {
-            Source::read(&path.join(name)).map_err(|e| unreadable(&path.join(name))(e.message))
-        };
-        let config = source("config.toml")?.text;
-        let manifest_path = path.join("manifest.json");
-        let manifest: Manifest = serde_json::from_str(&source("manifest.json")?.text)
-            .map_err(|e| unreadable(&manifest_path)(e.to_string()))?;
+        let (manifest, config) = run_setup(&path)?;
         let label = run_letter(index);
         let mut run = RunData {
             path: path.clone(),
@@ -81,7 +74,8 @@ impl RunData {
         };
         for journal in journal_paths(&path)? {
             let lines = journal_lines(&journal)?;
-            let (facts, record) = trial_of(&lines).map_err(unreadable(&journal))?;
+            let ends = journal::ends(&lines).map_err(|e| unreadable(&journal)(e.to_string()))?;
+            let record = ends.record.clone();
             let name = trial_name(&record.task_id, record.trial);
             let images = if safe_name::is_safe(&record.task_id) {
                 let folder = directory.images_path(&record.task_id, record.trial);
@@ -94,8 +88,8 @@ impl RunData {
             let key = format!("{index}/{name}");
             archive.add(&key, &html);
             run.trials.push(TrialFacts {
-                instruction: facts.0,
-                scene: facts.1,
+                instruction: ends.instruction.to_string(),
+                scene: ends.scene.to_string(),
                 key,
                 top_down: images.top_down,
             });
@@ -103,18 +97,4 @@ impl RunData {
         }
         Ok(run)
     }
-}
-
-/// The instruction and scene of a committed journal, and its record.
-fn trial_of(lines: &[JournalLine]) -> Result<((String, String), TrialRecord), String> {
-    let Some(JournalLine::Start {
-        instruction, scene, ..
-    }) = lines.first()
-    else {
-        return Err("the journal does not begin with a start line".to_string());
-    };
-    let Some(JournalLine::End { record, .. }) = lines.last() else {
-        return Err("the journal does not end with an end line".to_string());
-    };
-    Ok(((instruction.clone(), scene.clone()), (**record).clone()))
 }
